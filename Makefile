@@ -1,0 +1,32 @@
+# fem-tfm: set-up and the two entry points (see README).
+#   make demo   - the default job (wall-theory figures until the solver lands)
+#   make test   - the whole test suite, serial and 2-rank MPI
+VENV    := .venv
+PY      := $(VENV)/bin/python
+STAMP   := $(VENV)/.installed
+OUT     ?= results/demo
+export XDG_CACHE_HOME ?= $(CURDIR)/.cache
+export OMP_NUM_THREADS ?= 1
+
+.PHONY: venv demo test report clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || { P=$$(PYTHON="$(PYTHON)" tools/find-python) && echo "using $$P" && $$P -m venv $(VENV); }
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	@touch $(STAMP)
+
+demo: venv
+	$(VENV)/bin/fem-tfm walls figures --out $(OUT)
+	@echo "figures written to $(OUT)/"
+
+test: venv
+	$(PY) -m pytest -q tests
+
+report: venv
+	$(PY) benchmarks/wall_accuracy.py --out docs/wall-closures.md
+
+clean:
+	rm -rf $(VENV) .cache results

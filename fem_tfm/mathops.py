@@ -1,0 +1,68 @@
+"""One namespace of elementary functions for numpy arrays and UFL expressions.
+
+Every closure in fem-tfm is written once against ``ops`` and evaluated either on numpy arrays
+(tables, plots, tests) or on UFL expressions (weak forms). ``ops_for(*args)`` picks the namespace
+from the arguments: UFL as soon as one argument is a UFL expression, numpy otherwise.
+
+Both branches of ``where`` are always evaluated (numpy computes both arrays, UFL's ``conditional``
+compiles both), so callers must keep each branch finite everywhere; see ``fem_tfm.walls``.
+"""
+from types import SimpleNamespace
+
+import numpy as np
+from scipy import special as _sp
+
+numpy_ops = SimpleNamespace(
+    name="numpy",
+    sqrt=np.sqrt,
+    exp=np.exp,
+    erf=_sp.erf,
+    atan=np.arctan,
+    maximum=np.maximum,
+    minimum=np.minimum,
+    where=np.where,
+    lt=np.less,
+    gt=np.greater,
+    dot=lambda a, b: np.sum(np.asarray(a) * np.asarray(b), axis=-1),
+)
+
+
+def _ufl_ops():
+    import ufl
+
+    return SimpleNamespace(
+        name="ufl",
+        sqrt=ufl.sqrt,
+        exp=ufl.exp,
+        erf=ufl.erf,
+        atan=ufl.atan,
+        maximum=ufl.max_value,
+        minimum=ufl.min_value,
+        where=ufl.conditional,
+        lt=ufl.lt,
+        gt=ufl.gt,
+        dot=ufl.dot,
+    )
+
+
+_ufl_cache = []
+
+
+def ufl_ops():
+    """The UFL namespace (imported lazily so numpy-only use never loads UFL)."""
+    if not _ufl_cache:
+        _ufl_cache.append(_ufl_ops())
+    return _ufl_cache[0]
+
+
+def is_ufl(x):
+    try:
+        from ufl.core.expr import Expr
+    except ImportError:  # pragma: no cover
+        return False
+    return isinstance(x, Expr)
+
+
+def ops_for(*args):
+    """numpy_ops unless one of ``args`` is a UFL expression."""
+    return ufl_ops() if any(is_ufl(a) for a in args) else numpy_ops
