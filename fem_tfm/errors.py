@@ -6,7 +6,7 @@ class InputError(ValueError):
 
     def __init__(self, key, value, allowed):
         self.key, self.value, self.allowed = key, value, allowed
-        super().__init__(f"{key} = {value!r} is out of range: allowed {allowed}")
+        super().__init__(f"invalid {key} = {value!r}: allowed {allowed}")
 
 
 def check_range(key, value, lo=None, hi=None, lo_open=False, hi_open=False):

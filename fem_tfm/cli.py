@@ -1,0 +1,99 @@
+"""Command-line interface: ``fem-tfm walls table|models|figures``."""
+import argparse
+import json
+import sys
+
+from .errors import InputError
+
+TABLE_KEYS = ["stress_ratio", "dissipation", "heat_flux", "heat_flux_t", "heat_flux_r"]
+
+
+def _floats(text):
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def _wall_parser(sub):
+    walls = sub.add_parser("walls", help="wall-collision theory: tables, model list, figures")
+    wsub = walls.add_subparsers(dest="walls_command", required=True)
+
+    t = wsub.add_parser("table", help="normalised wall stress, dissipation and heat fluxes against slip")
+    t.add_argument("--model", default="yang2017", help="wall model (see 'fem-tfm walls models')")
+    t.add_argument("--mu", type=float, default=0.3, help="particle-wall friction coefficient (>= 0)")
+    t.add_argument("--e", type=float, default=0.9, help="particle-wall normal restitution, (0, 1]")
+    t.add_argument("--beta", type=float, default=0.3, help="particle-wall tangential restitution, [-1, 1]")
+    t.add_argument("--lam", type=float, default=0.6, help="lambda = 5 Theta_r/(2 Theta_t) (>= 0)")
+    t.add_argument("--slip", type=_floats, default=[0.01, 0.1, 1.0, 10.0],
+                   help="contact slips s = V_t/sqrt(3 Theta_t), comma-separated")
+    t.add_argument("--ep", type=float, default=None, help="particle-particle restitution of the e_p factor")
+    t.add_argument("--omega-bar", choices=["correlation", "zero"], default="correlation",
+                   help="mean wall spin: the paper's correlation (V_t = (1 - mu/2) u_t) or zero")
+    t.add_argument("--phi", type=float, default=0.1, help="specularity (Johnson-Jackson family), [0, 1]")
+    t.add_argument("--eps-max", type=float, default=0.64356, help="packing limit of the JJ prefactor")
+    t.add_argument("--exact", action="store_true", help="add the exact collision integrals (no e_p factor)")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+
+    wsub.add_parser("models", help="list the wall models")
+
+    f = wsub.add_parser("figures", help="the paper's Figures 2-5 with the exact curves, as PNG")
+    f.add_argument("--out", required=True, help="output folder")
+
+
+def _table(args):
+    import numpy as np
+
+    from .walls import WallParameters, get_model
+    from .walls import exact
+
+    p = WallParameters(mu=args.mu, e=args.e, beta=args.beta, ep=args.ep, omega_bar=args.omega_bar,
+                       phi=args.phi, eps_max=args.eps_max)
+    model = get_model(args.model, p)
+    tab = model.table(np.array(args.slip), args.lam)
+    out = {"slip": [float(x) for x in tab["slip"]]}
+    out.update({k: [float(x) for x in tab[k]] for k in TABLE_KEYS})
+    if args.exact:
+        ex = exact.table(p, np.array(args.slip), args.lam)
+        out["exact"] = {k: [float(x) for x in ex[k]] for k in TABLE_KEYS}
+    if args.json:
+        print(json.dumps(out))
+        return
+    cols = ["slip"] + TABLE_KEYS
+    print(f"# {model.name}: mu={p.mu:g} e={p.e:g} beta={p.beta:g} lambda={args.lam:g}"
+          + (f" ep={p.ep:g}" if p.ep is not None else ""))
+    print(" ".join(f"{c:>12}" for c in cols) + ("   (exact: S/N, D, Q, Q_t, Q_r)" if args.exact else ""))
+    for i in range(len(out["slip"])):
+        row = " ".join(f"{out[c][i]:12.6g}" for c in cols)
+        if args.exact:
+            row += "   " + " ".join(f"{out['exact'][c][i]:10.6g}" for c in TABLE_KEYS)
+        print(row)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="fem-tfm", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    _wall_parser(sub)
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "walls":
+            if args.walls_command == "table":
+                _table(args)
+            elif args.walls_command == "models":
+                from .walls import describe_models
+
+                for name, summary in describe_models().items():
+                    print(f"{name:24s} {summary}")
+            elif args.walls_command == "figures":
+                from .walls.figures import write_figures
+
+                for path in write_figures(args.out):
+                    print(path)
+    except InputError as err:
+        print(f"fem-tfm: error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
