@@ -17,6 +17,7 @@ import numpy as np
 
 from ..mathops import numpy_ops
 from . import yang2017
+from .series import fluctuation_factor
 
 
 def _panels():
@@ -51,7 +52,7 @@ def normalised(p, lam, v2):
     c = yang2017.closure_variables(p, lam, np.asarray(v2, float), numpy_ops)
     c.A, c.Pi = brackets(c.X, c.v2)
     c.B = c.v2 * c.A + c.Pi
-    c.F = 1 - np.exp(-c.Y2 / (1 + c.X * c.X)) / (1 + c.X * c.X)
+    c.F = fluctuation_factor(numpy_ops, c.X, c.Y2)
     return yang2017.assemble(p, c, lam, split="exact")
 
 

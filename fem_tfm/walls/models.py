@@ -22,7 +22,7 @@ from . import yang2017
 from .parameters import WallParameters, check_lambda
 
 THETA_FLOOR = 1e-14   # m^2/s^2
-V2_CAP = 1e8          # v^2 = V^2/(2 Theta (1+lambda)); beyond it S/N = mu to 1e-8
+V2_CAP = 1e30         # v^2 = V^2/(2 Theta (1+lambda)) is capped there (slip/sqrt(Theta) ~ 1e15) against overflow
 SLIP_SMOOTHING = 1e-3  # |u| ~ sqrt(u.u + (SLIP_SMOOTHING)^2 Theta) where a model needs |u| itself
 
 

@@ -8,6 +8,7 @@ K(Y) = [exp(-Y^2)(2Y^2 - 1) + E(Y)]/Y^2; near the removable points a Taylor seri
 sympy, coefficients below) replaces the closed form. Both branches of every switch are finite for
 all inputs, so they are safe inside a UFL ``conditional`` and its derivative.
 """
+import math
 
 #: Taylor coefficients in X^2 (k = 0, 1, ...) of atan(X)/X
 ATAN_OVER_X = [(-1) ** k / (2 * k + 1) for k in range(10)]
@@ -22,8 +23,12 @@ E_SERIES = [1, -1 / 3, 1 / 10, -1 / 42, 1 / 216, -1 / 1320, 1 / 9360, -1 / 75600
 K_SERIES = [8 / 3, -12 / 5, 8 / 7, -10 / 27, 1 / 11, -7 / 390, 2 / 675, -1 / 2380, 1 / 19152,
             -11 / 1905120, 1 / 1738800, -13 / 249480000]
 
+#: (1 - exp(-a))/a = sum (-a)^n/(n+1)!
+ONE_MINUS_EXP = [(-1) ** n / math.factorial(n + 1) for n in range(10)]
+
 X_SERIES = 0.1  # below: Taylor series in X (truncation < 1e-19, closed form loses < 2 digits above)
 Y_SERIES = 0.5  # below: Taylor series in Y (truncation < 1e-17)
+A_SERIES = 0.05  # below: Taylor series of 1 - exp(-a) (truncation < 1e-22)
 SQRT_PI = 1.7724538509055159
 
 
@@ -106,6 +111,13 @@ def v2_B2_minus_A2(ops, Y2, v2):
     return 0.5 * (E + ops.exp(-Y2)) + E / (32 * v2)
 
 
+def one_minus_exp(ops, a):
+    """1 - exp(-a) for a >= 0 without cancellation at small a (UFL has no expm1)."""
+    return ops.where(ops.lt(a, A_SERIES), a * horner(ONE_MINUS_EXP, a),
+                     1 - ops.exp(-ops.maximum(a, A_SERIES)))
+
+
 def fluctuation_factor(ops, X, Y2):
-    """F_fl = 1 - exp(-Y^2/(1+X^2))/(1+X^2), exact (physics.md §7.1; fixes the misprint of Eq. 27)."""
-    return 1 - ops.exp(-Y2 / (1 + X * X)) / (1 + X * X)
+    """F_fl = 1 - exp(-Y^2/(1+X^2))/(1+X^2) = [X^2 + 1 - exp(-Y^2/(1+X^2))]/(1+X^2), exact
+    (physics.md §7.1; fixes the misprint of Eq. 27); written without cancellation as X -> 0."""
+    return (X * X + one_minus_exp(ops, Y2 / (1 + X * X))) / (1 + X * X)

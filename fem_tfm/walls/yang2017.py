@@ -17,15 +17,18 @@ from . import series as sr
 P_FLUX = 0.4606588659617806  # sqrt(2/(3 pi)), the P of physics.md §4.6
 SQRT_6PI = 4.341607527349605
 V2_FLOOR = 1e-12  # floor of v^2 inside the large-slip branch only (never selected below it)
-MU_FLOOR = 1e-300
+MU_FLOOR = 1e-12  # X = mu X / mu is evaluated with mu >= MU_FLOOR (X^6 stays finite)
 
 
 def closure_variables(p, lam, v2, ops):
-    """X = sqrt(1+lambda)|mu_0| and Y^2 = X^2 v^2 of the Appendix, and mu X (finite as mu -> 0)."""
+    """X = sqrt(1+lambda)|mu_0| and Y^2 = X^2 v^2 of the Appendix, and the prefactor mu |mu_0|.
+
+    |mu_0| is evaluated with mu >= MU_FLOOR so X stays finite for a frictionless wall; mu |mu_0|
+    and mu X keep the true mu, so mu = 0 gives exactly zero stress and slip work."""
+    mu0 = p.mu_mu0 / max(p.mu, MU_FLOOR)
     one_l = 1 + lam
-    mu_X = ops.sqrt(one_l) * p.mu_mu0          # mu X, finite for mu = 0
-    X = mu_X / max(p.mu, MU_FLOOR)
-    return SimpleNamespace(X=X, mu_X=mu_X, one_l=one_l, v2=v2, Y2=X * X * v2)
+    X = ops.sqrt(one_l) * mu0
+    return SimpleNamespace(X=X, mu_mu0=p.mu * mu0, one_l=one_l, v2=v2, Y2=X * X * v2)
 
 
 def branches(p, lam, v2, ops):
@@ -58,12 +61,12 @@ def assemble(p, c, lam, split="paper", spin_work=None):
     with the chosen split) and, when ``spin_work`` w = d (V x omega_bar).n/Theta_t is given, the
     split dissipations dissipation_t (Eq. 27) and dissipation_r (Eq. 29), as printed (no e_p factor).
     """
-    mm0 = p.mu_mu0
+    mm0 = c.mu_mu0
     slip = -2 * mm0 * c.one_l * c.Pi              # slip work minus friction loss, in units of P
     fl = p.mu ** 2 * (1 + p.e) * p.ep_factor * c.F  # spin-up of fluctuations, translational share
     normal = 1 - p.e
     out = SimpleNamespace(
-        shear_over_v=(2 / sr.SQRT_PI) * c.mu_X * c.A,
+        shear_over_v=(2 / sr.SQRT_PI) * p.mu * c.X * c.A,
         dissipation=P_FLUX * (normal - (1 + 1 / p.q) * fl + 2 * mm0 * c.one_l * c.B),
         heat_flux=P_FLUX * (slip + (1 + 1 / p.q) * fl - normal),
     )
