@@ -34,7 +34,7 @@ FAMILIES = {
 #: quantity -> (y-axis label, y scale, value from a table and its WallParameters)
 QUANTITIES = {
     "stress": ("$S/N$", "linear", lambda t, p: t["stress_ratio"]),
-    "scaled_stress": (r"$\frac{1+e}{1+\beta}\,\frac{7S}{2N}$", "linear",
+    "scaled_stress": (r"$\dfrac{1+e}{1+\beta}\,\dfrac{7S}{2N}$", "linear",
                       lambda t, p: (1 + p.e) / (1 + p.beta) * (1 + p.q) / p.q * t["stress_ratio"]),
     "dissipation": ("$D" + NORM + "$", "log", lambda t, p: t["dissipation"]),
     "heat_flux": ("$Q" + NORM + "$", "linear", lambda t, p: t["heat_flux"]),

@@ -180,13 +180,14 @@ class LiBenyahia(JohnsonJackson):
         """phi' = phi_0 - 7 sqrt(6 pi) phi_0^2 r/(8 k) for r <= r*, else 2k/(7 sqrt(6 pi) r);
         k = (7/2) mu (1+e), r* = 4k/(7 sqrt(6 pi) phi_0) (continuous at r*, phi' = phi_0/2)."""
         p = self.p
-        k = 3.5 * p.mu * (1 + p.e)
-        if p.phi == 0.0 or k == 0.0:
+        if p.phi == 0.0 or p.mu == 0.0:
             return 0.0 * slip2
+        phi, k = max(p.phi, 1e-12), 3.5 * max(p.mu, 1e-12) * (1 + p.e)  # keep r* finite
         a = 7 * math.sqrt(6 * math.pi)
-        r_star = 4 * k / (a * p.phi)
+        r_star = 4 * k / (a * phi)
         r = ops.sqrt(slip2 / (3 * theta_t) + 1e-30)
-        return ops.where(ops.lt(r, r_star), p.phi - a * p.phi ** 2 / (8 * k) * r,
+        # each branch sees r clipped to its own side of r* (both stay finite)
+        return ops.where(ops.lt(r, r_star), phi * (1 - 0.5 * ops.minimum(r, r_star) / r_star),
                          2 * k / (a * ops.maximum(r, r_star)))
 
 

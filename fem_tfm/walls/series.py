@@ -41,10 +41,10 @@ def horner(coeffs, z):
 
 
 def _switch(ops, x2, x_c, series, closed):
-    """series(x^2) for x < x_c, else closed(x) with x = sqrt(max(x^2, x_c^2)): both branches finite
-    everywhere, and no sqrt of 0 (its derivative is infinite)."""
-    xg = ops.sqrt(ops.maximum(x2, x_c * x_c))
-    return ops.where(ops.lt(x2, x_c * x_c), horner(series, x2), closed(xg))
+    """series(x^2) for x < x_c, else closed(x): each branch sees its argument clipped to its own
+    range, so both are finite everywhere, and no sqrt of 0 (its derivative is infinite) occurs."""
+    c2 = x_c * x_c
+    return ops.where(ops.lt(x2, c2), horner(series, ops.minimum(x2, c2)), closed(ops.sqrt(ops.maximum(x2, c2))))
 
 
 def atan_over_x(ops, X):
@@ -113,7 +113,8 @@ def v2_B2_minus_A2(ops, Y2, v2):
 
 def one_minus_exp(ops, a):
     """1 - exp(-a) for a >= 0 without cancellation at small a (UFL has no expm1)."""
-    return ops.where(ops.lt(a, A_SERIES), a * horner(ONE_MINUS_EXP, a),
+    small = ops.minimum(a, A_SERIES)
+    return ops.where(ops.lt(a, A_SERIES), small * horner(ONE_MINUS_EXP, small),
                      1 - ops.exp(-ops.maximum(a, A_SERIES)))
 
 
