@@ -146,3 +146,20 @@ def test_models_listed():
     r = _cli("walls", "models")
     assert r.returncode == 0
     assert [line.split()[0] for line in r.stdout.splitlines()] == model_names()
+
+
+def test_printed_heat_flux_bracket_deviation_at_large_slip_is_the_dropped_A_term():
+    """The printed Q bracket v^2 (B2 - A2) differs from the exact Pi by 3 sqrt(pi)/(64 X v^3) at
+    large slip: A2 lacks the -3 sqrt(pi)/(64 X v^5) term of the exact A, and v^2 A2 amplifies it.
+    So the paper's Q converges to the exact Q as s^-3 (1e-4 relative only for s >~ 80 when |Q| is
+    small); S/N and D are unaffected. Fixing it would change the paper's formula, so it is kept."""
+    from fem_tfm.mathops import numpy_ops
+    from fem_tfm.walls.yang2017 import branches
+
+    for mu, beta, lam in ((0.3, 0.35, 0.6), (0.8, -0.5, 2.0)):
+        p = WallParameters(mu=mu, e=0.9, beta=beta)
+        v2 = np.array([1600.0, 6400.0, 25600.0])
+        c = branches(p, lam, v2, numpy_ops)
+        _, pi_exact = exact.brackets(c.X, v2)
+        scaled = (c.Pi - pi_exact) * c.X * v2 ** 1.5
+        np.testing.assert_allclose(scaled, -3 * np.sqrt(np.pi) / 64, rtol=0.02)

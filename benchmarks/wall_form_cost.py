@@ -1,0 +1,87 @@
+"""Cost of the wall models inside assembled forms (residual and Jacobian), as ratios in one run.
+
+The wall terms of forms/walls.py are assembled over the cells of a unit square (dx instead of
+ds, so that the closure is evaluated at enough quadrature points to time it) with P2 velocity
+and P1 temperature, next to the same form with a constant coefficient (the cost of the
+assembly machinery alone). Usage:
+    .venv/bin/python benchmarks/wall_form_cost.py [--n 128] [--repeat 5] [--json results/wall_form_cost.json]
+"""
+import argparse
+import json
+import os
+import time
+
+import fem_tfm  # noqa: F401
+import numpy as np
+import ufl
+from dolfinx import fem, mesh
+from dolfinx.fem.petsc import assemble_matrix, assemble_vector
+from mpi4py import MPI
+
+from fem_tfm.walls import get_model
+from forms.walls import wall_heat_flux_term, wall_shear_stress_term
+
+MODELS = ["yang2017", "yang2017_exact_split", "yang2017_smooth", "johnson_jackson", "li_benyahia"]
+
+
+def forms_for(model, u, theta, v, w, n):
+    if model is None:
+        c, q = fem.Constant(u.function_space.mesh, 1.0), theta
+    else:
+        f = get_model(model, mu=0.3, e=0.9, beta=0.4).fluxes(ufl.dot(u, u), 0.3, 2.0, 2500.0, theta, 0.3 * theta)
+        c, q = f.shear_coefficient, f.heat_flux_t
+    Fu, Ft = wall_shear_stress_term(c, u, v, n, ufl.dx), wall_heat_flux_term(q, w, ufl.dx)
+    Ju = ufl.derivative(Fu, u, ufl.TrialFunction(u.function_space))
+    Jt = ufl.derivative(Ft, theta, ufl.TrialFunction(theta.function_space))
+    return fem.form([Fu, Ft]), fem.form([Ju, Jt])
+
+
+def best_of(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=128)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    domain = mesh.create_unit_square(MPI.COMM_WORLD, args.n, args.n)
+    V = fem.functionspace(domain, ("Lagrange", 2, (2,)))
+    T = fem.functionspace(domain, ("Lagrange", 1))
+    u, theta = fem.Function(V), fem.Function(T)
+    u.interpolate(lambda x: np.vstack([0.3 + x[0], 0.1 * x[1]]))
+    theta.interpolate(lambda x: 1e-3 * (1 + x[1]))
+    v, w = ufl.TestFunction(V), ufl.TestFunction(T)
+    n = ufl.as_vector([0.0, 1.0])  # a fixed "wall normal" for the volume stand-in
+    rows = {}
+    for name in [None] + MODELS:
+        F, J = forms_for(name, u, theta, v, w, n)
+        tF = best_of(lambda: [assemble_vector(f) for f in F], args.repeat)
+        tJ = best_of(lambda: [assemble_matrix(j).assemble() for j in J], args.repeat)
+        rows[name or "constant_coefficient"] = {"residual_s": tF, "jacobian_s": tJ}
+    base = rows["yang2017"]
+    for r in rows.values():
+        r["residual_vs_yang2017"] = r["residual_s"] / base["residual_s"]
+        r["jacobian_vs_yang2017"] = r["jacobian_s"] / base["jacobian_s"]
+    out = {"cells": domain.topology.index_map(2).size_global, "repeat": args.repeat,
+           "load_average": os.getloadavg(), "models": rows}
+    if MPI.COMM_WORLD.rank == 0:
+        print(f"{'model':24s} {'F [s]':>8s} {'J [s]':>8s} {'F/yang':>7s} {'J/yang':>7s}   ({out['cells']} cells, "
+              f"load {out['load_average'][0]:.2f})")
+        for k, r in rows.items():
+            print(f"{k:24s} {r['residual_s']:8.4f} {r['jacobian_s']:8.4f} {r['residual_vs_yang2017']:7.2f} "
+                  f"{r['jacobian_vs_yang2017']:7.2f}")
+        if args.json:
+            os.makedirs(os.path.dirname(args.json) or ".", exist_ok=True)
+            with open(args.json, "w") as fh:
+                json.dump(out, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
