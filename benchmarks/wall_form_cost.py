@@ -9,6 +9,7 @@ assembly machinery alone). Usage:
 import argparse
 import json
 import os
+import tempfile
 import time
 
 import fem_tfm  # noqa: F401
@@ -21,19 +22,22 @@ from mpi4py import MPI
 from fem_tfm.walls import get_model
 from forms.walls import wall_heat_flux_term, wall_shear_stress_term
 
+QUADRATURE_DEGREE = 4  # fixed: UFL's estimate for these nonlinear closures is in the hundreds
 MODELS = ["yang2017", "yang2017_exact_split", "yang2017_smooth", "johnson_jackson", "li_benyahia"]
 
 
-def forms_for(model, u, theta, v, w, n):
+def forms_for(model, u, theta, v, w, n, cache_dir):
     if model is None:
         c, q = fem.Constant(u.function_space.mesh, 1.0), theta
     else:
         f = get_model(model, mu=0.3, e=0.9, beta=0.4).fluxes(ufl.dot(u, u), 0.3, 2.0, 2500.0, theta, 0.3 * theta)
         c, q = f.shear_coefficient, f.heat_flux_t
-    Fu, Ft = wall_shear_stress_term(c, u, v, n, ufl.dx), wall_heat_flux_term(q, w, ufl.dx)
+    dx = ufl.dx(metadata={"quadrature_degree": QUADRATURE_DEGREE})
+    Fu, Ft = wall_shear_stress_term(c, u, v, n, dx), wall_heat_flux_term(q, w, dx)
     Ju = ufl.derivative(Fu, u, ufl.TrialFunction(u.function_space))
     Jt = ufl.derivative(Ft, theta, ufl.TrialFunction(theta.function_space))
-    return fem.form([Fu, Ft]), fem.form([Ju, Jt])
+    jit = {"cache_dir": cache_dir}
+    return fem.form([Fu, Ft], jit_options=jit), fem.form([Ju, Jt], jit_options=jit)
 
 
 def best_of(fn, repeat):
@@ -61,10 +65,13 @@ def main():
     n = ufl.as_vector([0.0, 1.0])  # a fixed "wall normal" for the volume stand-in
     rows = {}
     for name in [None] + MODELS:
-        F, J = forms_for(name, u, theta, v, w, n)
+        t0 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as cold_cache:  # cold JIT: FFCx + C compile
+            F, J = forms_for(name, u, theta, v, w, n, cold_cache)
+        t_jit = time.perf_counter() - t0
         tF = best_of(lambda: [assemble_vector(f) for f in F], args.repeat)
         tJ = best_of(lambda: [assemble_matrix(j).assemble() for j in J], args.repeat)
-        rows[name or "constant_coefficient"] = {"residual_s": tF, "jacobian_s": tJ}
+        rows[name or "constant_coefficient"] = {"residual_s": tF, "jacobian_s": tJ, "jit_s": t_jit}
     base = rows["yang2017"]
     for r in rows.values():
         r["residual_vs_yang2017"] = r["residual_s"] / base["residual_s"]
@@ -72,11 +79,11 @@ def main():
     out = {"cells": domain.topology.index_map(2).size_global, "repeat": args.repeat,
            "load_average": os.getloadavg(), "models": rows}
     if MPI.COMM_WORLD.rank == 0:
-        print(f"{'model':24s} {'F [s]':>8s} {'J [s]':>8s} {'F/yang':>7s} {'J/yang':>7s}   ({out['cells']} cells, "
+        print(f"{'model':24s} {'F [s]':>8s} {'J [s]':>8s} {'F/yang':>7s} {'J/yang':>7s} {'JIT [s]':>8s}  ({out['cells']} cells, "
               f"load {out['load_average'][0]:.2f})")
         for k, r in rows.items():
             print(f"{k:24s} {r['residual_s']:8.4f} {r['jacobian_s']:8.4f} {r['residual_vs_yang2017']:7.2f} "
-                  f"{r['jacobian_vs_yang2017']:7.2f}")
+                  f"{r['jacobian_vs_yang2017']:7.2f} {r['jit_s']:8.2f}")
         if args.json:
             os.makedirs(os.path.dirname(args.json) or ".", exist_ok=True)
             with open(args.json, "w") as fh:

@@ -4,7 +4,11 @@ Signs use the outward normal: the solids traction at a frictional wall is -c u_t
 model's shear coefficient, paper Eq. 33), and the heat flux Q supplied by the wall to the flow
 enters the energy balance as kappa grad(Theta).n_out = Q (Eqs. 35, 37). Written as residual
 contributions F(u; v) = 0 of an equation whose bulk part is written as ``+ int kappa grad Theta .
-grad w dx`` (or the stress equivalent), the boundary terms are:
+grad w dx`` (or the stress equivalent), the boundary terms are below.
+
+Give the measure a fixed quadrature degree (``metadata={"quadrature_degree": ...}``): UFL
+estimates the degree of these nonlinear closures in the hundreds, and FFCx then builds (and the
+assembler runs) a rule with thousands of points, at ~10 s of compile time per form.
 """
 import ufl
 

@@ -163,3 +163,20 @@ def test_printed_heat_flux_bracket_deviation_at_large_slip_is_the_dropped_A_term
         _, pi_exact = exact.brackets(c.X, v2)
         scaled = (c.Pi - pi_exact) * c.X * v2 ** 1.5
         np.testing.assert_allclose(scaled, -3 * np.sqrt(np.pi) / 64, rtol=0.02)
+
+
+@pytest.mark.parametrize("omega_bar", ["correlation", "zero"])
+def test_split_dissipations_close_the_energy_balance(omega_bar):
+    """Eqs. 27, 29: D_t + D_r = D, and D_t = u_t S - Q_t (Eq. 18a) with the paper's split, where the
+    brackets are consistent (both slip ends); the spin-work term carries the omega_bar correlation."""
+    from fem_tfm.mathops import numpy_ops
+    from fem_tfm.walls.yang2017 import normalised, spin_work_correlation
+
+    p, lam = WallParameters(mu=0.4, e=0.8, beta=0.3, omega_bar=omega_bar), 0.7
+    s = np.array([0.005, 0.02, 20.0, 100.0])
+    v2 = 1.5 * s * s / (1 + lam)
+    n = normalised(p, lam, v2, numpy_ops, spin_work=spin_work_correlation(p, lam, v2))
+    np.testing.assert_allclose(n.dissipation_t + n.dissipation_r, n.dissipation, rtol=1e-12)
+    stress_ratio = n.shear_over_v * np.sqrt(v2)
+    u_over_sqrt3theta = s / p.contact_slip_factor
+    np.testing.assert_allclose(n.dissipation_t, u_over_sqrt3theta * stress_ratio - n.heat_flux_t, rtol=1e-10)

@@ -31,7 +31,8 @@ facets = np.concatenate([bottom, top])
 tags = np.concatenate([np.full_like(bottom, WALL), np.full_like(top, TOP)])
 order = np.argsort(facets)
 ft = mesh.meshtags(domain, fdim, facets[order], tags[order])
-ds = ufl.Measure("ds", domain=domain, subdomain_data=ft)
+# a fixed quadrature degree: UFL's estimate for the nonlinear wall closures is in the hundreds
+ds = ufl.Measure("ds", domain=domain, subdomain_data=ft, metadata={"quadrature_degree": 4})
 
 V = fem.functionspace(domain, ("Lagrange", 2, (2,)))
 T = fem.functionspace(domain, ("Lagrange", 1))
