@@ -1,43 +1,22 @@
 """The same closure source evaluated by numpy and by UFL (through a compiled dolfinx Expression),
 and the UFL derivatives Newton uses against finite differences."""
-import fem_tfm  # noqa: F401  (dolfinx_solver before dolfinx)
 import numpy as np
 import pytest
-import ufl
-from dolfinx import fem, mesh
-from mpi4py import MPI
 
 from fem_tfm.walls import WallParameters, get_model, model_names
+from ufl_eval import CompiledClosure, central_difference
 
 INPUTS = ["slip2", "eps_s", "g0", "rho_s", "theta_t", "theta_r"]
 OUTPUTS = ["shear_coefficient", "heat_flux_t", "heat_flux_r", "dissipation"]
-DOMAIN = mesh.create_unit_square(MPI.COMM_SELF, 1, 1)
-CELL = np.array([0], dtype=np.int32)
 
 
-class Compiled:
-    """Outputs of model.fluxes and their derivatives in every input, as one compiled Expression."""
-
-    def __init__(self, model):
-        self.consts = [fem.Constant(DOMAIN, 1.0) for _ in INPUTS]
-        xs = [ufl.variable(c) for c in self.consts]
-        f = model.fluxes(*xs)
-        outs = [ufl.as_ufl(getattr(f, k)) for k in OUTPUTS]
-        # the inputs ride along so that an all-zero model (free_slip) still has a mesh
-        exprs = outs + [ufl.diff(o, x) for o in outs for x in xs] + xs
-        self.expr = fem.Expression(ufl.as_vector(exprs), np.array([[1 / 3, 1 / 3]]), comm=MPI.COMM_SELF)
-
-    def __call__(self, state):
-        for c, v in zip(self.consts, state):
-            c.value = v
-        vals = self.expr.eval(DOMAIN, CELL).ravel()
-        n = len(OUTPUTS)
-        return vals[:n], vals[n:n + n * len(INPUTS)].reshape(n, len(INPUTS))
+def outputs(model):
+    """model.fluxes as a function of the six inputs returning the four outputs."""
+    return lambda *x: [getattr(model.fluxes(*x), k) for k in OUTPUTS]
 
 
 def numpy_outputs(model, state):
-    f = model.fluxes(*[np.float64(v) for v in state])
-    return np.array([float(getattr(f, k)) for k in OUTPUTS])
+    return np.array([float(v) for v in outputs(model)(*[np.float64(v) for v in state])])
 
 
 def random_states(rng, n):
@@ -57,7 +36,7 @@ PARAMS = [WallParameters(mu=0.3, e=0.9, beta=0.5, ep=0.85), WallParameters(mu=0.
 def compiled(request):
     name, i = request.param
     model = get_model(name, PARAMS[i])
-    return model, Compiled(model)
+    return model, CompiledClosure(outputs(model), len(INPUTS))
 
 
 def test_numpy_and_ufl_agree(compiled):
@@ -75,11 +54,7 @@ def test_ufl_derivatives_match_finite_differences(compiled):
     for state in random_states(rng, 10):
         _, jac = comp(state)
         for j in range(len(INPUTS)):
-            h = 1e-6 * abs(state[j]) + 1e-12
-            up, dn = state.copy(), state.copy()
-            up[j] += h
-            dn[j] -= h
-            fd = (numpy_outputs(model, up) - numpy_outputs(model, dn)) / (2 * h)
+            fd = central_difference(outputs(model), state, j)
             scale = np.abs(numpy_outputs(model, state)) / abs(state[j]) + np.abs(fd)
             assert np.all(np.abs(jac[:, j] - fd) <= 2e-5 * scale + 1e-300), (model.name, INPUTS[j], jac[:, j], fd)
 
