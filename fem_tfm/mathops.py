@@ -12,37 +12,22 @@ from types import SimpleNamespace
 import numpy as np
 from scipy import special as _sp
 
-numpy_ops = SimpleNamespace(
-    name="numpy",
-    sqrt=np.sqrt,
-    exp=np.exp,
-    erf=_sp.erf,
-    atan=np.arctan,
-    maximum=np.maximum,
-    minimum=np.minimum,
-    where=np.where,
-    lt=np.less,
-    gt=np.greater,
-    dot=lambda a, b: np.sum(np.asarray(a) * np.asarray(b), axis=-1),
-)
+FUNCTIONS = ("sqrt", "exp", "erf", "atan", "maximum", "minimum", "where", "lt", "gt", "dot")
+
+
+def _namespace(name, *functions):
+    return SimpleNamespace(name=name, **dict(zip(FUNCTIONS, functions, strict=True)))
+
+
+numpy_ops = _namespace("numpy", np.sqrt, np.exp, _sp.erf, np.arctan, np.maximum, np.minimum, np.where,
+                       np.less, np.greater, lambda a, b: np.sum(np.asarray(a) * np.asarray(b), axis=-1))
 
 
 def _ufl_ops():
     import ufl
 
-    return SimpleNamespace(
-        name="ufl",
-        sqrt=ufl.sqrt,
-        exp=ufl.exp,
-        erf=ufl.erf,
-        atan=ufl.atan,
-        maximum=ufl.max_value,
-        minimum=ufl.min_value,
-        where=ufl.conditional,
-        lt=ufl.lt,
-        gt=ufl.gt,
-        dot=ufl.dot,
-    )
+    return _namespace("ufl", ufl.sqrt, ufl.exp, ufl.erf, ufl.atan, ufl.max_value, ufl.min_value,
+                      ufl.conditional, ufl.lt, ufl.gt, ufl.dot)
 
 
 _ufl_cache = []
