@@ -1,0 +1,1 @@
+"""Bulk closures of the two-fluid model: pure functions over fem_tfm.mathops (numpy and UFL)."""

@@ -1,0 +1,85 @@
+"""Meshes from gmsh: a geometry script of ``meshes/`` with parameters, or a ``.msh`` file.
+
+The mesh is built on rank 0 and distributed with ghosting by shared facet (interior-facet
+integrals such as upwind fluxes need it in parallel; gmsh meshes are not ghosted otherwise).
+Boundaries and regions are addressed by their gmsh physical-group names.
+"""
+import importlib.util
+import os
+from dataclasses import dataclass
+
+import dolfinx
+import gmsh
+from dolfinx.io import gmsh as gmshio
+from mpi4py import MPI
+
+from .errors import InputError
+
+
+@dataclass
+class TaggedMesh:
+    mesh: "dolfinx.mesh.Mesh"
+    cell_tags: "dolfinx.mesh.MeshTags"
+    facet_tags: "dolfinx.mesh.MeshTags"
+    groups: dict  # name -> (dim, tag)
+
+    def facet_tag(self, name, key="mesh boundary"):
+        """The facet tag of the physical group ``name``; InputError listing the names otherwise."""
+        fdim = self.mesh.topology.dim - 1
+        found = self.groups.get(name)
+        if found is None or found[0] != fdim:
+            names = sorted(n for n, (d, _) in self.groups.items() if d == fdim)
+            raise InputError(key, name, "a boundary of the mesh: " + ", ".join(names))
+        return found[1]
+
+
+def _partitioner():
+    return dolfinx.mesh.create_cell_partitioner(dolfinx.graph.partitioner(),
+                                                dolfinx.mesh.GhostMode.shared_facet, 2)
+
+
+def load_script(path):
+    """Import a geometry script of meshes/ (a module with ``build(model, **parameters)``)."""
+    if not os.path.isfile(path):
+        raise InputError("mesh.script", path, "an existing gmsh geometry script (e.g. meshes/bed2d.py)")
+    spec = importlib.util.spec_from_file_location(os.path.splitext(os.path.basename(path))[0], path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def check_parameters(module, parameters, key="mesh.parameters"):
+    """Parameters against the script's PARAMETERS = {name: (type, default)}."""
+    allowed = getattr(module, "PARAMETERS", {})
+    for name, value in parameters.items():
+        if name not in allowed:
+            raise InputError(f"{key}.{name}", value, "one of " + ", ".join(allowed))
+        typ = allowed[name][0]
+        ok = isinstance(value, bool) if typ is bool else isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not ok:
+            raise InputError(f"{key}.{name}", value, f"a {typ.__name__}")
+        if typ is float and not value > 0:
+            raise InputError(f"{key}.{name}", value, "(0, inf)")
+
+
+def build_mesh(script=None, parameters=None, msh_file=None, comm=MPI.COMM_WORLD, gdim=2):
+    """A TaggedMesh from a geometry script (with parameters) or from a .msh file."""
+    parameters = dict(parameters or {})
+    if msh_file is not None:
+        if not os.path.isfile(msh_file):
+            raise InputError("mesh.file", msh_file, "an existing .msh file")
+        data = gmshio.read_from_msh(msh_file, comm, rank=0, gdim=gdim, partitioner=_partitioner())
+    else:
+        module = load_script(script)
+        check_parameters(module, parameters)
+        gmsh.initialize()
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.model.add("fem_tfm")
+            if comm.rank == 0:
+                module.build(gmsh.model, **parameters)
+            data = gmshio.model_to_mesh(gmsh.model, comm, rank=0, gdim=gdim, partitioner=_partitioner())
+        finally:
+            gmsh.finalize()
+    groups = {name: (g.dim, g.tag) for name, g in data.physical_groups.items()}
+    return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, groups)
