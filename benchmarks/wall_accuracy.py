@@ -444,7 +444,7 @@ and differentiates it. Its physics is that of `yang2017_exact_split`.
 
 def write_report(res, path, command):
     st, sw, cfg = res["stats"], res["switches"], res["settings"]
-    L = [f"# Wall closures: the closed forms against the exact collision integrals", "",
+    L = ["# Wall closures: the closed forms against the exact collision integrals", "",
          "Yang, Padding & Kuipers, *Partial slip boundary conditions for collisional granular flows at flat "
          "frictional walls*: how accurate the wall models of `fem_tfm.walls` are when compared with the exact "
          "collision integrals (`fem_tfm.walls.exact`, derivation below).", "",

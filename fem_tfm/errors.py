@@ -25,3 +25,10 @@ def check_range(key, value, lo=None, hi=None, lo_open=False, hi_open=False):
     if bad:
         raise InputError(key, value, f"{lo_txt}, {hi_txt}")
     return x
+
+
+def lookup(registry, key, name):
+    """registry[name], or an InputError naming ``key``, the value and the registered names."""
+    if name not in registry:
+        raise InputError(key, name, "one of " + ", ".join(registry))
+    return registry[name]

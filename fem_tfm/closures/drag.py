@@ -14,7 +14,7 @@ Re = eps_g rho_g d |u_g - u_s| / mu_g. Guards, applied identically in every law:
 """
 import math
 
-from ..errors import InputError
+from ..errors import lookup
 from ..mathops import ops_for
 
 SLIP_REG = 1e-4     # m/s, regularising speed (see module docstring)
@@ -140,6 +140,4 @@ DRAG_MODELS = {
 
 def get_drag(name):
     """The drag law registered as ``name``."""
-    if name not in DRAG_MODELS:
-        raise InputError("drag", name, "one of " + ", ".join(DRAG_MODELS))
-    return DRAG_MODELS[name]
+    return lookup(DRAG_MODELS, "drag", name)

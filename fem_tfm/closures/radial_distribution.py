@@ -15,7 +15,7 @@ Below eps_s = 0 (a Newton iterate slightly out of range) Ma–Ahmadi and Carnaha
 continued by their own smooth formulas (finite for eps_s > -0.3); Sinclair–Jackson is held at
 g0 = 1 there because its cube root is not real.
 """
-from ..errors import InputError, check_range
+from ..errors import check_range, lookup
 from ..mathops import numpy_ops, ops_for
 
 EPS_MAX = 0.64356  # Ma & Ahmadi's random-close-packing pole (physics.md §2.1)
@@ -99,6 +99,4 @@ RADIAL_DISTRIBUTIONS = {
 
 def get_radial_distribution(name):
     """The g0 function registered as ``name``."""
-    if name not in RADIAL_DISTRIBUTIONS:
-        raise InputError("radial_distribution", name, "one of " + ", ".join(RADIAL_DISTRIBUTIONS))
-    return RADIAL_DISTRIBUTIONS[name]
+    return lookup(RADIAL_DISTRIBUTIONS, "radial_distribution", name)

@@ -16,7 +16,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, lookup
 from ..mathops import ops_for
 from . import yang2017
 from .parameters import WallParameters, check_lambda
@@ -238,10 +238,7 @@ def model_names():
 
 def get_model(name, params=None, **kw):
     """The wall model ``name`` with ``params`` (a WallParameters) or keyword parameters."""
-    models = _models()
-    if name not in models:
-        raise InputError("model", name, "one of " + ", ".join(models))
-    return models[name](params, **kw)
+    return lookup(_models(), "model", name)(params, **kw)
 
 
 def describe_models():
