@@ -1,4 +1,4 @@
-"""Command-line interface: ``fem-tfm walls table|models|figures``."""
+"""Command-line interface: ``fem-tfm walls table|models|figures``, ``fem-tfm mms``."""
 import argparse
 import json
 import sys
@@ -70,13 +70,37 @@ def _table(args):
         print(row)
 
 
+def _mms(args):
+    from mpi4py import MPI
+
+    from .verification.mms import STUDIES, run_studies
+
+    for name in args.study or []:
+        if name not in STUDIES:
+            raise InputError("study", name, "one of " + ", ".join(STUDIES))
+    records = run_studies(args.study or None)
+    if MPI.COMM_WORLD.rank == 0:
+        for r in records:
+            ok = all(abs(x - r["expected_rate"]) <= 0.2 for x in r["rates"])
+            print(f"{r['name']:48s} {r['field']:8s} rates " + " ".join(f"{x:.3f}" for x in r["rates"])
+                  + f"  (expected {r['expected_rate']:g}) {'ok' if ok else 'OFF'}")
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump({"studies": records, "ranks": MPI.COMM_WORLD.size}, fh, indent=1)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="fem-tfm", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     _wall_parser(sub)
+    m = sub.add_parser("mms", help="manufactured-solution convergence studies (L2 rates)")
+    m.add_argument("--json", help="write the studies to this JSON file")
+    m.add_argument("--study", action="append", help="run only this study (repeatable)")
     args = parser.parse_args(argv)
     try:
-        if args.command == "walls":
+        if args.command == "mms":
+            _mms(args)
+        elif args.command == "walls":
             if args.walls_command == "table":
                 _table(args)
             elif args.walls_command == "models":

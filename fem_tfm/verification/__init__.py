@@ -1,0 +1,1 @@
+"""Verification: manufactured solutions with measured convergence rates."""

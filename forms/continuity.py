@@ -1,0 +1,22 @@
+"""Solids volume balance d(eps_s)/dt + div(eps_s u_s) = 0 (physics.md §1), DG0 with upwind fluxes.
+
+Written as a finite-volume flux balance: exactly conservative, and with implicit Euler it keeps
+eps_s >= 0 for an upwind flux (numerics-lessons.md: stayed non-negative to round-off).
+"""
+import ufl
+
+
+def upwind_flux(eps, u, r, n, dS, ds, inflow_value=0.0):
+    """Sum over facets of the upwind flux of eps u tested with r (the divergence term for DG0):
+    interior facets carry u.n eps_upwind [r]; boundary facets carry eps u.n on outflow and
+    inflow_value u.n on inflow (u.n < 0)."""
+    un = ufl.dot(ufl.avg(u), n("+"))
+    upwind = ufl.conditional(ufl.gt(un, 0.0), eps("+"), eps("-"))
+    un_b = ufl.dot(u, n)
+    boundary = ufl.conditional(ufl.gt(un_b, 0.0), eps, inflow_value)
+    return un * upwind * ufl.jump(r) * dS + un_b * boundary * r * ds
+
+
+def time_derivative(eps, eps_old, r, dt, dx):
+    """(eps - eps_old)/dt r (implicit Euler)."""
+    return (eps - eps_old) / dt * r * dx

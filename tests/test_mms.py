@@ -1,0 +1,59 @@
+"""Manufactured solutions: observed L2 rates within 0.2 of design, serial and on 2 ranks."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+BIN = os.path.dirname(sys.executable)
+
+
+def _mms(tmp_path, ranks):
+    out = tmp_path / f"mms-{ranks}.json"
+    cmd = [os.path.join(BIN, "fem-tfm"), "mms", "--json", str(out)]
+    if ranks > 1:
+        cmd = [os.path.join(BIN, "mpirun"), "-n", str(ranks), *cmd]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(out.read_text())
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("mms")
+    return _mms(tmp, 1), _mms(tmp, 2)
+
+
+def test_rates_within_design_order(results):
+    for d in results:
+        studies = d["studies"]
+        assert {s["field"] for s in studies} >= {"eps_s", "theta_t", "theta_r"}
+        assert any("wall" in s["name"] for s in studies)
+        for s in studies:
+            assert len(s["h"]) >= 3 and len(s["rates"]) == len(s["h"]) - 1
+            for rate in s["rates"]:
+                assert abs(rate - s["expected_rate"]) <= 0.2, (s["name"], s["field"], s["rates"])
+
+
+def test_one_and_two_ranks_agree(results):
+    one, two = results
+    assert one["ranks"] == 1 and two["ranks"] == 2
+    for a, b in zip(one["studies"], two["studies"]):
+        assert (a["name"], a["field"]) == (b["name"], b["field"])
+        for ea, eb in zip(a["error"], b["error"]):
+            assert abs(ea - eb) <= 1e-8 * ea
+
+
+def test_wall_flux_really_enters():
+    """Negative control: boundary data made for a zero wall flux (free_slip) while the solve uses
+    yang2017's flux is inconsistent, and the error stops converging — so the rate test above does
+    see the nonlinear wall term."""
+    from mpi4py import MPI
+
+    from fem_tfm.verification.mms import energy_study
+
+    errors = [energy_study(MPI.COMM_SELF, "theta_t", "yang2017", n, data_model="free_slip")["theta_t"]
+              for n in (8, 16, 32)]
+    consistent = energy_study(MPI.COMM_SELF, "theta_t", "yang2017", 32)["theta_t"]
+    assert errors[2] > 0.5 * errors[1] and errors[2] > 10 * consistent
