@@ -22,10 +22,37 @@ def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm"):
     import ufl
 
     prefix = f"{name}_{next(_prefixes)}_"  # identical on all ranks: creation order is collective
-    blocked = len(fields) > 1
-    return NonlinearProblem(ufl.extract_blocks(residual) if blocked else residual,
-                            fields if blocked else fields[0], bcs=list(bcs), kind="mpi" if blocked else None,
-                            petsc_options_prefix=prefix, petsc_options={**DIRECT_MUMPS, **(options or {})})
+    opts = {**DIRECT_MUMPS, **(options or {})}
+    if len(fields) == 1:
+        return NonlinearProblem(residual, fields[0], bcs=list(bcs), petsc_options_prefix=prefix, petsc_options=opts)
+    F = ufl.extract_blocks(residual)
+    return NonlinearProblem(F, fields, bcs=list(bcs), kind="mpi", J=_jacobian_blocks(F, fields),
+                            petsc_options_prefix=prefix, petsc_options=opts)
+
+
+def _jacobian_blocks(F, fields):
+    """UFL Jacobian blocks dF_i/du_j; an empty diagonal block (the pressure's, in a saddle point)
+    gets an explicit zero mass term so that its diagonal exists in the sparsity pattern: Dirichlet
+    rows need it (without it MUMPS sees empty rows, INFOG(1) = -10)."""
+    import ufl
+    from dolfinx import fem
+    from ufl.algorithms import expand_derivatives
+
+    J = []
+    for i, Fi in enumerate(F):
+        row = []
+        for j, uj in enumerate(fields):
+            du = ufl.TrialFunction(uj.function_space)
+            Jij = expand_derivatives(ufl.derivative(Fi, uj, du))
+            if Jij.empty():
+                if i != j:
+                    row.append(None)
+                    continue
+                mesh = uj.function_space.mesh
+                Jij = fem.Constant(mesh, 0.0) * ufl.inner(du, ufl.TestFunction(uj.function_space)) * ufl.dx(domain=mesh)
+            row.append(Jij)
+        J.append(row)
+    return J
 
 
 def solve(problem):

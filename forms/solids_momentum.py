@@ -13,3 +13,33 @@ def solids_stress(p_s, mu_t, mu_r, zeta, u_s):
     G = ufl.grad(u_s)
     eye = ufl.Identity(len(u_s))
     return (-p_s + (zeta - 2.0 / 3.0 * mu_t) * ufl.tr(G)) * eye + mu_t * (G + G.T) + mu_r * (G - G.T)
+
+
+def time_derivative(eps_rho, u, u_old, v, dt, dx):
+    """eps rho_s (u - u_old)/dt . v (convective form, implicit Euler)."""
+    return eps_rho * ufl.dot((u - u_old) / dt, v) * dx
+
+
+def convection(eps_rho, u, v, dx):
+    """eps rho_s (u . grad) u . v."""
+    return eps_rho * ufl.dot(ufl.grad(u) * u, v) * dx
+
+
+def stress_divergence(stress, v, dx):
+    """-div(stress) . v integrated by parts: stress : grad(v) (the boundary term is the wall traction)."""
+    return ufl.inner(stress, ufl.grad(v)) * dx
+
+
+def gas_pressure_gradient(eps, p, v, dx):
+    """eps grad(p) . v, kept un-integrated (p continuous; numerics-lessons.md)."""
+    return eps * ufl.dot(ufl.grad(p), v) * dx
+
+
+def drag(beta, u_self, u_other, v, dx):
+    """beta (u_self - u_other) . v: the interphase force on this phase moved to the left-hand side."""
+    return beta * ufl.dot(u_self - u_other, v) * dx
+
+
+def body_force(eps_rho, g, v, dx):
+    """-eps rho g . v (gravity on the left-hand side)."""
+    return -eps_rho * ufl.dot(g, v) * dx

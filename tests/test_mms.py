@@ -45,15 +45,17 @@ def test_one_and_two_ranks_agree(results):
             assert abs(ea - eb) <= 1e-8 * ea
 
 
-def test_wall_flux_really_enters():
-    """Negative control: boundary data made for a zero wall flux (free_slip) while the solve uses
-    yang2017's flux is inconsistent, and the error stops converging — so the rate test above does
-    see the nonlinear wall term."""
+@pytest.mark.parametrize("study, field", [("energy_study", "theta_t"), ("solids_momentum_study", "u_s")])
+def test_wall_terms_really_enter(study, field):
+    """Negative control: boundary data made for a free-slip wall while the solve uses yang2017's
+    wall terms is inconsistent, and the error stops converging — so the rate tests above do see
+    the nonlinear wall terms."""
     from mpi4py import MPI
 
-    from fem_tfm.verification.mms import energy_study
+    from fem_tfm.verification import mms
 
-    errors = [energy_study(MPI.COMM_SELF, "theta_t", "yang2017", n, data_model="free_slip")["theta_t"]
-              for n in (8, 16, 32)]
-    consistent = energy_study(MPI.COMM_SELF, "theta_t", "yang2017", 32)["theta_t"]
+    run = getattr(mms, study)
+    args = ("theta_t",) if study == "energy_study" else ()
+    errors = [run(MPI.COMM_SELF, *args, "yang2017", n, data_model="free_slip")[field] for n in (8, 16, 32)]
+    consistent = run(MPI.COMM_SELF, *args, "yang2017", 32)[field]
     assert errors[2] > 0.5 * errors[1] and errors[2] > 10 * consistent
