@@ -28,7 +28,6 @@ from ..solvers import blocked_problem, solve
 
 MESHES = (8, 16, 32)
 QUADRATURE = 6
-WALL = 1
 
 
 @dataclass
@@ -51,6 +50,9 @@ class Study:
                 "expected_rate": self.expected_rate, "h": self.h, "error": self.error, "rates": self.rates}
 
 
+WALL, OUTLET, SIDES = 1, 2, 3   # facet tags: y = 0 (a frictional wall), y = 1, x = 0 and x = 1
+
+
 def _unit_square(comm, n):
     # crossed diagonals: on "right"-diagonal meshes the P2/P1 gas velocity superconverges (3.2-3.3
     # on 8-64 cells), which hides the asymptotic rate; crossed meshes give 3.02, 3.01
@@ -58,11 +60,10 @@ def _unit_square(comm, n):
                                      diagonal=mesh.DiagonalType.crossed, ghost_mode=mesh.GhostMode.shared_facet)
     fdim = domain.topology.dim - 1
     domain.topology.create_connectivity(fdim, fdim + 1)
-    bottom = mesh.locate_entities_boundary(domain, fdim, lambda x: np.isclose(x[1], 0.0))
-    tags = mesh.meshtags(domain, fdim, bottom, np.full(len(bottom), WALL, dtype=np.int32))
-    # every other boundary facet (a marker "y != 0" would drop the side facets at the corners)
-    others = np.setdiff1d(mesh.exterior_facet_indices(domain.topology), bottom)
-    return domain, tags, others
+    exterior = mesh.exterior_facet_indices(domain.topology)
+    mid = mesh.compute_midpoints(domain, fdim, exterior)
+    marks = np.where(np.isclose(mid[:, 1], 0.0), WALL, np.where(np.isclose(mid[:, 1], 1.0), OUTLET, SIDES))
+    return domain, mesh.meshtags(domain, fdim, exterior, marks.astype(np.int32))
 
 
 def _l2_error(uh, exact, comm):
@@ -71,45 +72,14 @@ def _l2_error(uh, exact, comm):
     return math.sqrt(comm.allreduce(local, op=MPI.SUM))
 
 
-def _dirichlet(V, exact, facets):
+def _dirichlet(V, value, facets, sub=None):
+    """u = value (a UFL expression) on ``facets``, or component ``sub`` = 0 there."""
+    fdim = V.mesh.topology.dim - 1
+    if sub is not None:
+        return fem.dirichletbc(0.0, fem.locate_dofs_topological(V.sub(sub), fdim, facets), V.sub(sub))
     g = fem.Function(V)
-    g.interpolate(fem.Expression(exact, V.element.interpolation_points))
-    dofs = fem.locate_dofs_topological(V, V.mesh.topology.dim - 1, facets)
-    return fem.dirichletbc(g, dofs)
-
-
-# --- granular energy ----------------------------------------------------------------------------
-
-PARTICLES = kt.ParticleProperties(d=0.05, rho_s=1.0, e_p=0.9, beta_p=0.3)
-WALL_PARAMS = dict(mu=0.3, e=0.9, beta=0.3)
-
-
-def _energy_fields(x):
-    """Exact eps_s, u_s (tangential at y = 0), Theta_t, Theta_r of the energy studies."""
-    pi = math.pi
-    eps = 0.3 + 0.1 * ufl.sin(pi * x[0]) * ufl.sin(pi * x[1])
-    u = ufl.as_vector([0.5 + 0.3 * x[1] + 0.2 * ufl.sin(pi * x[0]), 0.2 * x[1] * ufl.sin(pi * x[0])])
-    theta_t = 1.0 + 0.4 * ufl.cos(pi * x[0]) * ufl.exp(-x[1])
-    theta_r = 0.3 + 0.1 * ufl.sin(pi * (x[0] + x[1]))
-    return eps, u, theta_t, theta_r
-
-
-def _energy_balance(which, eps, u, theta_t, theta_r, w, dx):
-    """Interior terms of the ``which`` energy balance (physics.md §1) with the rough-sphere closures,
-    tested with w, and its conductivity."""
-    args = (PARTICLES, eps, g0_ma_ahmadi(eps), theta_t, theta_r)
-    eps_rho = eps * PARTICLES.rho_s
-    if which == "theta_t":
-        kappa = kt.conductivity_translational(*args)
-        stress = solids_stress(kt.solids_pressure(*args), kt.shear_viscosity(*args),
-                               kt.rotational_viscosity(*args), kt.bulk_viscosity(*args), u)
-        F = (ge.convection(eps_rho, u, theta_t, w, dx) + ge.conduction(kappa, theta_t, w, dx)
-             + ge.stress_work(stress, u, w, dx) + ge.sink(kt.dissipation_translational(*args), w, dx))
-    else:
-        kappa = kt.conductivity_rotational(*args)
-        F = (ge.convection(eps_rho, u, theta_r, w, dx) + ge.conduction(kappa, theta_r, w, dx)
-             + ge.sink(kt.dissipation_rotational(*args), w, dx))
-    return F, kappa
+    g.interpolate(fem.Expression(value, V.element.interpolation_points))
+    return fem.dirichletbc(g, fem.locate_dofs_topological(V, fdim, facets))
 
 
 def _strong_source(F_exact, weak_term, strong_term):
@@ -118,147 +88,170 @@ def _strong_source(F_exact, weak_term, strong_term):
     return F_exact - weak_term + strong_term
 
 
-def energy_study(comm, unknown, wall_model, n, data_model=None):
-    """Solve the energy balance(s) for ``unknown`` in {"theta_t", "theta_r", "both"} on an n x n mesh
-    with the wall model's heat fluxes at y = 0; return {field: L2 error}. The boundary data are made
-    with ``data_model`` (default: the same model); another model gives a negative control."""
-    domain, tags, others = _unit_square(comm, n)
-    x = ufl.SpatialCoordinate(domain)
-    eps, u, th_t_ex, th_r_ex = _energy_fields(x)
-    exact = {"theta_t": th_t_ex, "theta_r": th_r_ex}
-    dx = ufl.dx(domain=domain, metadata={"quadrature_degree": QUADRATURE})
-    ds = ufl.Measure("ds", domain=domain, subdomain_data=tags, metadata={"quadrature_degree": QUADRATURE})
-    n_out = ufl.FacetNormal(domain)
-    names = ["theta_t", "theta_r"] if unknown == "both" else [unknown]
-    # one space per field: blocked problems match Dirichlet conditions to blocks by space
-    fields = {k: fem.Function(fem.functionspace(domain, ("Lagrange", 1)), name=k) for k in names}
-    for f in fields.values():
-        f.x.array[:] = 0.6
-    state = {k: fields.get(k, exact[k]) for k in exact}
-    spaces = [f.function_space for f in fields.values()]
-    tests = ufl.TestFunctions(ufl.MixedFunctionSpace(*spaces)) if len(names) > 1 else [ufl.TestFunction(spaces[0])]
-    model = get_model(wall_model, **WALL_PARAMS)
-    g0 = g0_ma_ahmadi(eps)
-    flux = model.fluxes(ufl.dot(u, u), eps, g0, PARTICLES.rho_s, state["theta_t"], state["theta_r"])
-    flux_ex = get_model(data_model or wall_model, **WALL_PARAMS).fluxes(ufl.dot(u, u), eps, g0, PARTICLES.rho_s,
-                                                                         th_t_ex, th_r_ex)
-    F = 0
-    for k, w in zip(names, tests):
-        F_h, _ = _energy_balance(k, eps, u, state["theta_t"], state["theta_r"], w, dx)
-        F_ex, kappa_ex = _energy_balance(k, eps, u, th_t_ex, th_r_ex, w, dx)
-        q, q_ex = (flux.heat_flux_t, flux_ex.heat_flux_t) if k == "theta_t" else (flux.heat_flux_r, flux_ex.heat_flux_r)
-        data = ufl.dot(kappa_ex * ufl.grad(exact[k]), n_out) - q_ex
-        source = _strong_source(F_ex, ge.conduction(kappa_ex, exact[k], w, dx),
-                                -ufl.div(kappa_ex * ufl.grad(exact[k])) * w * dx)
-        F += F_h - source + wall_heat_flux_term(q + data, w, ds(WALL))
-    bcs = [_dirichlet(fields[k].function_space, exact[k], others) for k in names]
-    solve(blocked_problem(F, list(fields.values()), bcs, name="mms_energy"))
-    return {k: _l2_error(fields[k], exact[k], comm) for k in names}
+# --- exact fields and closures ------------------------------------------------------------------
 
-
-# --- momentum -----------------------------------------------------------------------------------
-
+PARTICLES = kt.ParticleProperties(d=0.05, rho_s=1.0, e_p=0.9, beta_p=0.3)
+WALL_PARAMS = dict(mu=0.3, e=0.9, beta=0.3)
 GAS = dict(rho_g=1.2, mu_g=0.05)   # a viscous "gas" keeps the MMS Reynolds number O(1)
 GRAVITY = ufl.as_vector([0.0, -1.0])
+SPACES = {"u_s": ("Lagrange", 2, (2,)), "u_g": ("Lagrange", 2, (2,)), "p": ("Lagrange", 1),
+          "theta_t": ("Lagrange", 1), "theta_r": ("Lagrange", 1)}
 
 
-def _flow_fields(x):
-    """Exact gas velocity and pressure of the momentum studies (u_g.n = 0 is not needed)."""
+def exact_fields(x):
+    """Smooth exact fields; u_s.n = 0 on the wall y = 0 (its tangential part slips)."""
     pi = math.pi
-    u_g = ufl.as_vector([1.0 + 0.3 * ufl.sin(pi * x[1]) * ufl.cos(pi * x[0]), 0.5 + 0.2 * ufl.cos(pi * x[0] * x[1])])
-    p = 2.0 + ufl.cos(pi * x[0]) * (1.0 - x[1]) + 0.5 * x[1] ** 2
-    return u_g, p
+    return {
+        "eps_s": 0.3 + 0.1 * ufl.sin(pi * x[0]) * ufl.sin(pi * x[1]),
+        "u_s": ufl.as_vector([0.5 + 0.3 * x[1] + 0.2 * ufl.sin(pi * x[0]), 0.2 * x[1] * ufl.sin(pi * x[0])]),
+        "u_g": ufl.as_vector([1.0 + 0.3 * ufl.sin(pi * x[1]) * ufl.cos(pi * x[0]), 0.5 + 0.2 * ufl.cos(pi * x[0] * x[1])]),
+        "p": 2.0 + ufl.cos(pi * x[0]) * (1.0 - x[1]) + 0.5 * x[1] ** 2,
+        "theta_t": 1.0 + 0.4 * ufl.cos(2 * pi * x[0]) * ufl.exp(-2 * x[1]),
+        "theta_r": 0.3 + 0.1 * ufl.sin(2 * pi * (x[0] + x[1])),
+    }
 
 
-def _solids_momentum_terms(eps, u_s, theta_t, theta_r, u_g, p, v, dx):
-    """Interior solids-momentum residual and its solids stress (physics.md §1, rough spheres)."""
-    args = (PARTICLES, eps, g0_ma_ahmadi(eps), theta_t, theta_r)
-    eps_rho = eps * PARTICLES.rho_s
-    stress = solids_stress(kt.solids_pressure(*args), kt.shear_viscosity(*args), kt.rotational_viscosity(*args),
-                           kt.bulk_viscosity(*args), u_s)
-    beta = 5.0 * eps  # a smooth stand-in for beta_A: the drag closures are tested on their own
-    F = (sm.convection(eps_rho, u_s, v, dx) + sm.stress_divergence(stress, v, dx)
-         + sm.gas_pressure_gradient(eps, p, v, dx) + sm.drag(beta, u_s, u_g, v, dx)
-         + sm.body_force(eps_rho, GRAVITY, v, dx))
-    return F, stress
+def _closure_args(f):
+    return (PARTICLES, f["eps_s"], g0_ma_ahmadi(f["eps_s"]), f["theta_t"], f["theta_r"])
+
+
+def _solids_stress(f):
+    args = _closure_args(f)
+    return solids_stress(kt.solids_pressure(*args), kt.shear_viscosity(*args), kt.rotational_viscosity(*args),
+                         kt.bulk_viscosity(*args), f["u_s"])
+
+
+def _drag(f):
+    return 5.0 * f["eps_s"]  # a smooth stand-in for beta_A (the drag closures are tested on their own)
+
+
+# --- residuals of each balance law, for a state f (unknown Functions and exact expressions) ------
+
+class Problem:
+    """The measures, exact fields and wall model of one mesh, and the residual of each balance law
+    with its manufactured source and boundary data."""
+
+    def __init__(self, comm, n, wall_model="yang2017", data_model=None):
+        self.comm = comm
+        self.domain, self.tags = _unit_square(comm, n)
+        md = {"quadrature_degree": QUADRATURE}
+        self.dx = ufl.dx(domain=self.domain, metadata=md)
+        self.ds = ufl.Measure("ds", domain=self.domain, subdomain_data=self.tags, metadata=md)
+        self.n = ufl.FacetNormal(self.domain)
+        self.exact = exact_fields(ufl.SpatialCoordinate(self.domain))
+        self.wall = get_model(wall_model, **WALL_PARAMS)
+        self.wall_data = get_model(data_model or wall_model, **WALL_PARAMS)
+
+    def _wall_fluxes(self, model, f):
+        return model.fluxes(ufl.dot(f["u_s"], f["u_s"]), f["eps_s"], g0_ma_ahmadi(f["eps_s"]), PARTICLES.rho_s,
+                            f["theta_t"], f["theta_r"])
+
+    def solids_momentum(self, f, v):
+        """Solids momentum with the wall traction -c u_t at y = 0 (u_s.n = 0 strongly there)."""
+        e, dx = self.exact, self.dx
+
+        def interior(g):
+            eps_rho = g["eps_s"] * PARTICLES.rho_s
+            return (sm.convection(eps_rho, g["u_s"], v, dx) + sm.stress_divergence(_solids_stress(g), v, dx)
+                    + sm.gas_pressure_gradient(g["eps_s"], g["p"], v, dx) + sm.drag(_drag(g), g["u_s"], g["u_g"], v, dx)
+                    + sm.body_force(eps_rho, GRAVITY, v, dx))
+
+        stress_ex = _solids_stress(e)
+        source = _strong_source(interior(e), sm.stress_divergence(stress_ex, v, dx), -ufl.dot(ufl.div(stress_ex), v) * dx)
+        c_h, c_ex = self._wall_fluxes(self.wall, f).shear_coefficient, self._wall_fluxes(self.wall_data, e).shear_coefficient
+        data = tangential(stress_ex * self.n, self.n) + c_ex * tangential(e["u_s"], self.n)  # stress.n = -c u_t + data
+        return (interior(f) - source + wall_shear_stress_term(c_h, f["u_s"], v, self.n, self.ds(WALL))
+                - ufl.dot(data, v) * self.ds(WALL))
+
+    def gas_flow(self, f, v, q):
+        """Gas momentum (natural traction at the outlet y = 1) and the weak mixture-volume constraint
+        (its boundary flux is known where u_g is given; q = 0 where p is, at the outlet)."""
+        e, dx = self.exact, self.dx
+
+        def interior(g):
+            eps_g = 1 - g["eps_s"]
+            return (sm.convection(eps_g * GAS["rho_g"], g["u_g"], v, dx)
+                    + sm.stress_divergence(gm.gas_stress(eps_g, GAS["mu_g"], g["u_g"]), v, dx)
+                    + sm.gas_pressure_gradient(eps_g, g["p"], v, dx) + sm.drag(_drag(g), g["u_g"], g["u_s"], v, dx)
+                    + sm.body_force(eps_g * GAS["rho_g"], GRAVITY, v, dx))
+
+        stress_ex = gm.gas_stress(1 - e["eps_s"], GAS["mu_g"], e["u_g"])
+        source = _strong_source(interior(e), sm.stress_divergence(stress_ex, v, dx), -ufl.dot(ufl.div(stress_ex), v) * dx)
+        flux_ex = (1 - e["eps_s"]) * e["u_g"] + e["eps_s"] * e["u_s"]
+        given = self.ds(WALL) + self.ds(SIDES)
+        return (interior(f) - source - ufl.dot(stress_ex * self.n, v) * self.ds(OUTLET)
+                + gm.mixture_volume(1 - f["eps_s"], f["u_g"], f["eps_s"], f["u_s"], q, dx)
+                + ufl.dot(flux_ex, self.n) * q * given - ufl.div(flux_ex) * q * dx)
+
+    def energy(self, which, f, w):
+        """The ``which`` (theta_t or theta_r) energy balance with the wall's heat flux at y = 0."""
+        e, dx = self.exact, self.dx
+
+        def interior(g):
+            args = _closure_args(g)
+            eps_rho = g["eps_s"] * PARTICLES.rho_s
+            kappa = (kt.conductivity_translational if which == "theta_t" else kt.conductivity_rotational)(*args)
+            F = ge.convection(eps_rho, g["u_s"], g[which], w, dx) + ge.conduction(kappa, g[which], w, dx)
+            if which == "theta_t":
+                F += ge.stress_work(_solids_stress(g), g["u_s"], w, dx) + ge.sink(kt.dissipation_translational(*args), w, dx)
+            else:
+                F += ge.sink(kt.dissipation_rotational(*args), w, dx)
+            return F, kappa
+
+        F_ex, kappa_ex = interior(e)
+        source = _strong_source(F_ex, ge.conduction(kappa_ex, e[which], w, dx),
+                                -ufl.div(kappa_ex * ufl.grad(e[which])) * w * dx)
+        key = "heat_flux_t" if which == "theta_t" else "heat_flux_r"
+        q_h, q_ex = getattr(self._wall_fluxes(self.wall, f), key), getattr(self._wall_fluxes(self.wall_data, e), key)
+        data = ufl.dot(kappa_ex * ufl.grad(e[which]), self.n) - q_ex
+        return interior(f)[0] - source + wall_heat_flux_term(q_h + data, w, self.ds(WALL))
+
+    def boundary_conditions(self, fields):
+        facets = {t: self.tags.find(t) for t in (WALL, OUTLET, SIDES)}
+        rule = {"u_s": [((OUTLET, SIDES), None), ((WALL,), 1)], "u_g": [((WALL, SIDES), None)],
+                "p": [((OUTLET,), None)], "theta_t": [((OUTLET, SIDES), None)], "theta_r": [((OUTLET, SIDES), None)]}
+        return [_dirichlet(fields[k].function_space, self.exact[k], np.concatenate([facets[t] for t in tags]), sub)
+                for k in fields for tags, sub in rule[k]]
+
+    def solve(self, unknowns):
+        """Solve the balance laws of ``unknowns`` (the other fields exact); return their L2 errors."""
+        fields = {k: fem.Function(fem.functionspace(self.domain, SPACES[k]), name=k) for k in unknowns}
+        for k, fn in fields.items():   # a rough start: Newton has to work
+            fn.interpolate(fem.Expression(0.8 * self.exact[k], fn.function_space.element.interpolation_points))
+        tests = ufl.TestFunctions(ufl.MixedFunctionSpace(*[fn.function_space for fn in fields.values()]))
+        v = dict(zip(fields, tests))
+        f = {**self.exact, **fields}
+        F = 0
+        if "u_s" in fields:
+            F += self.solids_momentum(f, v["u_s"])
+        if "u_g" in fields:
+            F += self.gas_flow(f, v["u_g"], v["p"])
+        for which in ("theta_t", "theta_r"):
+            if which in fields:
+                F += self.energy(which, f, v[which])
+        solve(blocked_problem(F, list(fields.values()), self.boundary_conditions(fields), name="mms"))
+        return {k: _l2_error(fn, self.exact[k], self.comm) for k, fn in fields.items()}
+
+
+def energy_study(comm, unknown, wall_model, n, data_model=None):
+    """Energy balance(s) for ``unknown`` in {theta_t, theta_r, both}; ``data_model`` != wall_model
+    makes the boundary data inconsistent (a negative control)."""
+    names = ["theta_t", "theta_r"] if unknown == "both" else [unknown]
+    return Problem(comm, n, wall_model, data_model).solve(names)
 
 
 def solids_momentum_study(comm, wall_model, n, data_model=None):
-    """Solids velocity (P2) with given eps_s, Theta_t, Theta_r, u_g, p; the wall model's traction
-    -c u_t at y = 0 with u_s.n = 0 imposed strongly there. Returns {"u_s": L2 error}. The boundary
-    data are made with ``data_model`` (default: the same model); another gives a negative control."""
-    domain, tags, others = _unit_square(comm, n)
-    x = ufl.SpatialCoordinate(domain)
-    eps, u_ex, th_t, th_r = _energy_fields(x)
-    u_g, p = _flow_fields(x)
-    dx = ufl.dx(domain=domain, metadata={"quadrature_degree": QUADRATURE})
-    ds = ufl.Measure("ds", domain=domain, subdomain_data=tags, metadata={"quadrature_degree": QUADRATURE})
-    nrm = ufl.FacetNormal(domain)
-    V = fem.functionspace(domain, ("Lagrange", 2, (2,)))
-    u = fem.Function(V, name="u_s")
-    v = ufl.TestFunction(V)
-    F_h, _ = _solids_momentum_terms(eps, u, th_t, th_r, u_g, p, v, dx)
-    F_ex, stress_ex = _solids_momentum_terms(eps, u_ex, th_t, th_r, u_g, p, v, dx)
-    source = _strong_source(F_ex, sm.stress_divergence(stress_ex, v, dx), -ufl.dot(ufl.div(stress_ex), v) * dx)
-    model = get_model(wall_model, **WALL_PARAMS)
-    g0 = g0_ma_ahmadi(eps)
-    c_h = model.fluxes(ufl.dot(u, u), eps, g0, PARTICLES.rho_s, th_t, th_r).shear_coefficient
-    c_ex = get_model(data_model or wall_model, **WALL_PARAMS).fluxes(ufl.dot(u_ex, u_ex), eps, g0, PARTICLES.rho_s,
-                                                                       th_t, th_r).shear_coefficient
-    traction_ex = tangential(stress_ex * nrm, nrm) + c_ex * tangential(u_ex, nrm)  # data: stress.n = -c u_t + data
-    F = F_h - source + wall_shear_stress_term(c_h, u, v, nrm, ds(WALL)) - ufl.dot(traction_ex, v) * ds(WALL)
-    fdim = domain.topology.dim - 1
-    wall = tags.find(WALL)
-    bcs = [_dirichlet(V, u_ex, others),
-           fem.dirichletbc(0.0, fem.locate_dofs_topological(V.sub(1), fdim, wall), V.sub(1))]
-    solve(blocked_problem(F, [u], bcs, name="mms_solids"))
-    return {"u_s": _l2_error(u, u_ex, comm)}
-
-
-def _gas_terms(eps_g, eps_s, u, p, u_s, v, dx):
-    mu_g, rho_g = GAS["mu_g"], GAS["rho_g"]
-    stress = gm.gas_stress(eps_g, mu_g, u)
-    F = (sm.convection(eps_g * rho_g, u, v, dx) + sm.stress_divergence(stress, v, dx)
-         + sm.gas_pressure_gradient(eps_g, p, v, dx) + sm.drag(5.0 * eps_s, u, u_s, v, dx)
-         + sm.body_force(eps_g * rho_g, GRAVITY, v, dx))
-    return F, stress
+    return Problem(comm, n, wall_model, data_model).solve(["u_s"])
 
 
 def gas_flow_study(comm, n):
-    """Gas velocity (P2) and pressure (P1) with given eps_s, u_s: gas momentum and the mixture volume
-    constraint div(eps_g u_g + eps_s u_s) = 0 (plus its manufactured source); p fixed on the top
-    (an outlet, natural traction there), u_g given elsewhere. Returns {"u_g", "p"} L2 errors."""
-    domain, _, _ = _unit_square(comm, n)
-    fdim = domain.topology.dim - 1
-    top = mesh.locate_entities_boundary(domain, fdim, lambda x: np.isclose(x[1], 1.0))
-    rest = np.setdiff1d(mesh.exterior_facet_indices(domain.topology), top)
-    facets = np.concatenate([top, rest])
-    order = np.argsort(facets)
-    marks = np.concatenate([np.full(len(top), 2), np.full(len(rest), 3)]).astype(np.int32)
-    tags = mesh.meshtags(domain, fdim, facets[order], marks[order])
-    x = ufl.SpatialCoordinate(domain)
-    eps_s, u_s, _, _ = _energy_fields(x)
-    eps_g = 1 - eps_s
-    u_ex, p_ex = _flow_fields(x)
-    dx = ufl.dx(domain=domain, metadata={"quadrature_degree": QUADRATURE})
-    ds = ufl.Measure("ds", domain=domain, subdomain_data=tags, metadata={"quadrature_degree": QUADRATURE})
-    nrm = ufl.FacetNormal(domain)
-    V = fem.functionspace(domain, ("Lagrange", 2, (2,)))
-    Q = fem.functionspace(domain, ("Lagrange", 1))
-    u, p = fem.Function(V, name="u_g"), fem.Function(Q, name="p")
-    v, q = ufl.TestFunctions(ufl.MixedFunctionSpace(V, Q))
-    F_h, _ = _gas_terms(eps_g, eps_s, u, p, u_s, v, dx)
-    F_ex, stress_ex = _gas_terms(eps_g, eps_s, u_ex, p_ex, u_s, v, dx)
-    source = _strong_source(F_ex, sm.stress_divergence(stress_ex, v, dx), -ufl.dot(ufl.div(stress_ex), v) * dx)
-    # weak mixture volume constraint; its boundary flux is known where u_g is given (tag 3) and
-    # q = 0 where p is (the outlet, tag 2); the manufactured source is div of the exact flux
-    flux_ex = eps_g * u_ex + eps_s * u_s
-    F = (F_h - source - ufl.dot(stress_ex * nrm, v) * ds(2)
-         + gm.mixture_volume(eps_g, u, eps_s, u_s, q, dx) + ufl.dot(flux_ex, nrm) * q * ds(3)
-         - ufl.div(flux_ex) * q * dx)
-    bcs = [_dirichlet(V, u_ex, rest), _dirichlet(Q, p_ex, top)]
-    solve(blocked_problem(F, [u, p], bcs, name="mms_gas"))
-    return {"u_g": _l2_error(u, u_ex, comm), "p": _l2_error(p, p_ex, comm)}
+    return Problem(comm, n).solve(["u_g", "p"])
+
+
+def coupled_study(comm, wall_model, n):
+    """Solids and gas momentum, mixture volume, Theta_t and Theta_r together (eps_s given: its DG0
+    error O(h) would set every rate to 1), with the wall traction and both heat fluxes at y = 0."""
+    return Problem(comm, n, wall_model).solve(["u_s", "u_g", "p", "theta_t", "theta_r"])
 
 
 # --- solids continuity --------------------------------------------------------------------------
@@ -266,7 +259,7 @@ def gas_flow_study(comm, n):
 def continuity_study(comm, n):
     """Steady solids-volume transport div(eps u) = f by DG0 with upwind fluxes; inflow data on the
     boundary where u.n < 0. Returns {"eps_s": L2 error}."""
-    domain, _, _ = _unit_square(comm, n)
+    domain, _ = _unit_square(comm, n)
     x = ufl.SpatialCoordinate(domain)
     u = ufl.as_vector([1.0 + 0.25 * x[1], 0.5 + 0.25 * ufl.sin(math.pi * x[0])])
     exact = 0.3 + 0.2 * ufl.sin(math.pi * x[0]) * ufl.cos(0.5 * math.pi * x[1])
@@ -297,6 +290,12 @@ STUDIES = {
         (lambda comm, n: energy_study(comm, "theta_r", "yang2017", n), [("theta_r", 1, 2.0)]),
     "granular_energy_coupled_wall_yang2017_smooth":
         (lambda comm, n: energy_study(comm, "both", "yang2017_smooth", n), [("theta_t", 1, 2.0), ("theta_r", 1, 2.0)]),
+    # coupled: the P1 temperatures enter the solids stress (p_s, mu_t) and, through drag, the gas, so
+    # the P2 velocities converge at 2 there (their own O(h^3) error is pre-asymptotically visible
+    # on 8-16 cells: rates 2.3-2.5; hence 16-64)
+    "coupled_two_fluid_wall_yang2017":
+        (lambda comm, n: coupled_study(comm, "yang2017", n),
+         [("u_s", 2, 2.0), ("u_g", 2, 2.0), ("p", 1, 2.0), ("theta_t", 1, 2.0), ("theta_r", 1, 2.0)], (16, 32, 64)),
 }
 
 
