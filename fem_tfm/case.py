@@ -42,14 +42,6 @@ MISSING = _Marker("missing")     # the value reported for a required key that is
 
 
 @dataclass(frozen=True)
-class Derived:
-    """A default computed from other keys: ``fn(data, ctx)``; ``text`` is what the doc shows."""
-
-    text: str
-    fn: object
-
-
-@dataclass(frozen=True)
 class Key:
     """One key of a section. ``lo``/``hi`` are numbers or dotted references to other keys
     (validated earlier); ``choices`` is a tuple or a function returning one (a registry);
@@ -81,6 +73,10 @@ class Rule:
 
     doc: str
     fn: object
+
+
+class Derived(Rule):
+    """A default computed from other keys: ``fn(data, ctx)``; ``doc`` is what the doc shows."""
 
 
 @dataclass(frozen=True)
@@ -375,13 +371,15 @@ SCHEMA = (
         Key("cut", "real", 0.5, "", "factor applied to dt after a failed step (down to dt_min)",
             lo=0.0, hi=1.0, lo_open=True, hi_open=True),
     )),
-    Section("solver", "Nonlinear (PETSc SNES) and linear solver.", (
+    Section("solver", "Nonlinear (PETSc SNES) and linear solver. PETSc options are layered: the "
+            "preset's, then the `snes_*` keys given here, then `[solver.petsc]`.", (
         Key("preset", "choice", "direct_mumps", doc="named PETSc option set",
             choices=("direct_mumps", "fieldsplit", "gamg")),
-        Key("snes_rtol", "real", 1e-7, "", "relative residual tolerance of Newton", lo=0.0, hi=1.0,
-            lo_open=True, hi_open=True),
-        Key("snes_atol", "real", 1e-9, "", "absolute residual tolerance of Newton", lo=0.0),
-        Key("snes_max_it", "integer", 15, "", "Newton iterations per step", lo=1),
+        Key("snes_rtol", "real", None, "", "relative residual tolerance of Newton (not set: the preset's)",
+            lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        Key("snes_atol", "real", None, "", "absolute residual tolerance of Newton (not set: the preset's)",
+            lo=0.0),
+        Key("snes_max_it", "integer", None, "", "Newton iterations per step (not set: the preset's)", lo=1),
     )),
     Section("solver.petsc", "Free-form PETSc options applied after the preset, e.g. "
             "`ksp_type = \"gmres\"`, `mat_mumps_icntl_14 = 200`: names without the leading '-', values "
@@ -442,7 +440,11 @@ def _check_number(dotted, key, value, data):
     try:
         check_range(dotted, value, lo=lo, hi=hi, lo_open=key.lo_open, hi_open=key.hi_open)
     except InputError:
-        raise InputError(dotted, value, _interval(key, data) + (f" {key.unit}" if key.unit else "")) from None
+        raise InputError(dotted, value, _interval(key, data) + _unit(key)) from None
+
+
+def _unit(key):
+    return f" {key.unit}" if key.unit else ""
 
 
 def _is_real(v):
@@ -455,12 +457,12 @@ def _convert(dotted, key, value, data):
     if t == "real":
         if not _is_real(value) or not (math.isfinite(value) or key.inf_ok and value == math.inf):
             finite = "a real number" if key.inf_ok else "a finite real number"
-            raise InputError(dotted, value, finite + " in " + _interval(key, data))
+            raise InputError(dotted, value, finite + " in " + _interval(key, data) + _unit(key))
         _check_number(dotted, key, value, data)
         return float(value)
     if t == "integer":
         if not isinstance(value, int) or isinstance(value, bool):
-            raise InputError(dotted, value, _TYPE_TEXT[t] + " in " + _interval(key, data))
+            raise InputError(dotted, value, _TYPE_TEXT[t] + " in " + _interval(key, data) + _unit(key))
         _check_number(dotted, key, value, data)
         return value
     if t == "bool":
@@ -494,10 +496,10 @@ def _convert(dotted, key, value, data):
     raise AssertionError(t)
 
 
-def _unknown(raw, allowed, where, dotted_prefix):
+def _unknown(raw, allowed, what, dotted_prefix):
     for name, value in raw.items():
         if name not in allowed:
-            raise InputError(dotted_prefix + name, value, f"a key of {where}: " + ", ".join(allowed))
+            raise InputError(dotted_prefix + name, value, f"{what}: " + ", ".join(allowed))
 
 
 def _table(dotted, raw):
@@ -526,7 +528,7 @@ def _fixed(section, dotted, raw, data, ctx, place):
     raw = _table(dotted, raw)
     children = _children(section.path)
     allowed = [k.name for k in section.keys] + [c.name for c in children]
-    _unknown(raw, allowed, f"[{dotted}]", dotted + ".")
+    _unknown(raw, allowed, f"a key of [{dotted}]", dotted + ".")
     values = {}
     place(values)
     for key in section.keys:
@@ -554,7 +556,7 @@ def _fixed(section, dotted, raw, data, ctx, place):
 
 def _allowed_text(key, data=None):
     if key.type in ("real", "integer"):
-        return _TYPE_TEXT[key.type] + " in " + _interval(key, data) + (f" {key.unit}" if key.unit else "")
+        return _TYPE_TEXT[key.type] + " in " + _interval(key, data) + _unit(key)
     if key.type == "choice":
         return "one of " + ", ".join(key.choice_list())
     return _TYPE_TEXT[key.type]
@@ -583,7 +585,7 @@ def _section(section, raw, data, ctx):
 
 def _validate(raw, ctx):
     """The complete, validated nested dict with defaults filled in (or the first InputError)."""
-    _unknown(raw, [s.path for s in _TOP], "the case file (sections)", "")
+    _unknown(raw, [s.path for s in _TOP], "a section of a case file", "")
     data = {}
     for section in _TOP:
         _section(section, raw.get(section.path), data, ctx)
@@ -859,7 +861,7 @@ def _doc_default(key):
     if key.required_if is not None:
         return f"required unless {key.required_if[0]}"
     if isinstance(d, Derived):
-        return d.text
+        return d.doc
     if d is None:
         return "not set"
     return f"`{_toml_value(d)}`"

@@ -1,4 +1,4 @@
-"""Command-line interface: ``fem-tfm walls table|models|figures``, ``fem-tfm mms``."""
+"""Command-line interface: ``fem-tfm check``, ``fem-tfm mms``, ``fem-tfm walls table|models|figures``."""
 import argparse
 import json
 import sys
@@ -89,10 +89,29 @@ def _mms(args):
                 json.dump({"studies": records, "ranks": MPI.COMM_WORLD.size}, fh, indent=1)
 
 
+def _check(args):
+    from .case import load_case, wall_model
+
+    case = load_case(args.case, overrides=args.set or ())
+    fields = case.output.fields
+    print(f"{args.case}: valid")
+    print(f"  unknowns  : {', '.join(fields)}")
+    print(f"  particles : d = {case.particles.d:g} m, rho_s = {case.particles.rho_s:g} kg/m^3, "
+          f"kinetic theory {case.closures.kinetic_theory}, g0 {case.closures.radial_distribution}")
+    print(f"  gas       : " + (f"drag {case.closures.drag}" if case.gas.enabled else "none (dry granular flow)"))
+    for name in case.walls or {}:
+        model = wall_model(case, name)
+        terms = "nonlinear ds terms" if model.natural else "no wall terms"
+        print(f"  wall {name:12s}: {model.name} ({terms})")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="fem-tfm", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     _wall_parser(sub)
+    c = sub.add_parser("check", help="validate a case file without running it")
+    c.add_argument("case", help="case file (TOML)")
+    c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case value (repeatable)")
     m = sub.add_parser("mms", help="manufactured-solution convergence studies (L2 rates)")
     m.add_argument("--json", help="write the studies to this JSON file")
     m.add_argument("--study", action="append", help="run only this study (repeatable)")
@@ -100,6 +119,8 @@ def main(argv=None):
     try:
         if args.command == "mms":
             _mms(args)
+        elif args.command == "check":
+            _check(args)
         elif args.command == "walls":
             if args.walls_command == "table":
                 _table(args)
