@@ -18,11 +18,10 @@ from dolfinx import fem, mesh
 from mpi4py import MPI
 
 from forms import continuity, gas_momentum as gm, granular_energy as ge, solids_momentum as sm
-from forms.solids_momentum import solids_stress
 from forms.walls import tangential, wall_heat_flux_term, wall_shear_stress_term
 
+from .. import equations as eq
 from ..closures import kinetic_theory as kt
-from ..closures.radial_distribution import g0_ma_ahmadi
 from ..walls import get_model
 from ..solvers import blocked_problem, solve
 
@@ -111,20 +110,6 @@ def exact_fields(x):
     }
 
 
-def _closure_args(f):
-    return (PARTICLES, f["eps_s"], g0_ma_ahmadi(f["eps_s"]), f["theta_t"], f["theta_r"])
-
-
-def _solids_stress(f):
-    args = _closure_args(f)
-    return solids_stress(kt.solids_pressure(*args), kt.shear_viscosity(*args), kt.rotational_viscosity(*args),
-                         kt.bulk_viscosity(*args), f["u_s"])
-
-
-def _drag(f):
-    return 5.0 * f["eps_s"]  # a smooth stand-in for beta_A (the drag closures are tested on their own)
-
-
 # --- residuals of each balance law, for a state f (unknown Functions and exact expressions) ------
 
 class Problem:
@@ -141,70 +126,48 @@ class Problem:
         self.exact = exact_fields(ufl.SpatialCoordinate(self.domain))
         self.wall = get_model(wall_model, **WALL_PARAMS)
         self.wall_data = get_model(data_model or wall_model, **WALL_PARAMS)
+        # drag: a smooth stand-in for beta_A (the drag closures are tested on their own)
+        self.cl = eq.Closures(particles=PARTICLES, gravity=GRAVITY, drag=lambda f: 5.0 * f["eps_s"], **GAS)
 
     def _wall_fluxes(self, model, f):
-        return model.fluxes(ufl.dot(f["u_s"], f["u_s"]), f["eps_s"], g0_ma_ahmadi(f["eps_s"]), PARTICLES.rho_s,
+        return model.fluxes(eq.slip2(f["u_s"]), f["eps_s"], self.cl.g0(f["eps_s"]), PARTICLES.rho_s,
                             f["theta_t"], f["theta_r"])
 
     def solids_momentum(self, f, v):
         """Solids momentum with the wall traction -c u_t at y = 0 (u_s.n = 0 strongly there)."""
         e, dx = self.exact, self.dx
-
-        def interior(g):
-            eps_rho = g["eps_s"] * PARTICLES.rho_s
-            return (sm.convection(eps_rho, g["u_s"], v, dx) + sm.stress_divergence(_solids_stress(g), v, dx)
-                    + sm.gas_pressure_gradient(g["eps_s"], g["p"], v, dx) + sm.drag(_drag(g), g["u_s"], g["u_g"], v, dx)
-                    + sm.body_force(eps_rho, GRAVITY, v, dx))
-
-        stress_ex = _solids_stress(e)
-        source = _strong_source(interior(e), sm.stress_divergence(stress_ex, v, dx), -ufl.dot(ufl.div(stress_ex), v) * dx)
+        stress_ex = self.cl.solids_stress(e)
+        source = _strong_source(eq.solids_momentum_interior(self.cl, e, v, dx), sm.stress_divergence(stress_ex, v, dx),
+                                -ufl.dot(ufl.div(stress_ex), v) * dx)
         c_h, c_ex = self._wall_fluxes(self.wall, f).shear_coefficient, self._wall_fluxes(self.wall_data, e).shear_coefficient
         data = tangential(stress_ex * self.n, self.n) + c_ex * tangential(e["u_s"], self.n)  # stress.n = -c u_t + data
-        return (interior(f) - source + wall_shear_stress_term(c_h, f["u_s"], v, self.n, self.ds(WALL))
+        return (eq.solids_momentum_interior(self.cl, f, v, dx) - source
+                + wall_shear_stress_term(c_h, f["u_s"], v, self.n, self.ds(WALL))
                 - ufl.dot(data, v) * self.ds(WALL))
 
     def gas_flow(self, f, v, q):
         """Gas momentum (natural traction at the outlet y = 1) and the weak mixture-volume constraint
         (its boundary flux is known where u_g is given; q = 0 where p is, at the outlet)."""
         e, dx = self.exact, self.dx
-
-        def interior(g):
-            eps_g = 1 - g["eps_s"]
-            return (sm.convection(eps_g * GAS["rho_g"], g["u_g"], v, dx)
-                    + sm.stress_divergence(gm.gas_stress(eps_g, GAS["mu_g"], g["u_g"]), v, dx)
-                    + sm.gas_pressure_gradient(eps_g, g["p"], v, dx) + sm.drag(_drag(g), g["u_g"], g["u_s"], v, dx)
-                    + sm.body_force(eps_g * GAS["rho_g"], GRAVITY, v, dx))
-
         stress_ex = gm.gas_stress(1 - e["eps_s"], GAS["mu_g"], e["u_g"])
-        source = _strong_source(interior(e), sm.stress_divergence(stress_ex, v, dx), -ufl.dot(ufl.div(stress_ex), v) * dx)
+        source = _strong_source(eq.gas_momentum_interior(self.cl, e, v, dx), sm.stress_divergence(stress_ex, v, dx),
+                                -ufl.dot(ufl.div(stress_ex), v) * dx)
         flux_ex = (1 - e["eps_s"]) * e["u_g"] + e["eps_s"] * e["u_s"]
         given = self.ds(WALL) + self.ds(SIDES)
-        return (interior(f) - source - ufl.dot(stress_ex * self.n, v) * self.ds(OUTLET)
+        return (eq.gas_momentum_interior(self.cl, f, v, dx) - source - ufl.dot(stress_ex * self.n, v) * self.ds(OUTLET)
                 + gm.mixture_volume(1 - f["eps_s"], f["u_g"], f["eps_s"], f["u_s"], q, dx)
                 + ufl.dot(flux_ex, self.n) * q * given - ufl.div(flux_ex) * q * dx)
 
     def energy(self, which, f, w):
         """The ``which`` (theta_t or theta_r) energy balance with the wall's heat flux at y = 0."""
         e, dx = self.exact, self.dx
-
-        def interior(g):
-            args = _closure_args(g)
-            eps_rho = g["eps_s"] * PARTICLES.rho_s
-            kappa = (kt.conductivity_translational if which == "theta_t" else kt.conductivity_rotational)(*args)
-            F = ge.convection(eps_rho, g["u_s"], g[which], w, dx) + ge.conduction(kappa, g[which], w, dx)
-            if which == "theta_t":
-                F += ge.stress_work(_solids_stress(g), g["u_s"], w, dx) + ge.sink(kt.dissipation_translational(*args), w, dx)
-            else:
-                F += ge.sink(kt.dissipation_rotational(*args), w, dx)
-            return F, kappa
-
-        F_ex, kappa_ex = interior(e)
+        F_ex, kappa_ex = eq.energy_interior(self.cl, which, e, w, dx)
         source = _strong_source(F_ex, ge.conduction(kappa_ex, e[which], w, dx),
                                 -ufl.div(kappa_ex * ufl.grad(e[which])) * w * dx)
         key = "heat_flux_t" if which == "theta_t" else "heat_flux_r"
         q_h, q_ex = getattr(self._wall_fluxes(self.wall, f), key), getattr(self._wall_fluxes(self.wall_data, e), key)
         data = ufl.dot(kappa_ex * ufl.grad(e[which]), self.n) - q_ex
-        return interior(f)[0] - source + wall_heat_flux_term(q_h + data, w, self.ds(WALL))
+        return eq.energy_interior(self.cl, which, f, w, dx)[0] - source + wall_heat_flux_term(q_h + data, w, self.ds(WALL))
 
     def boundary_conditions(self, fields):
         facets = {t: self.tags.find(t) for t in (WALL, OUTLET, SIDES)}
@@ -291,11 +254,11 @@ STUDIES = {
     "granular_energy_coupled_wall_yang2017_smooth":
         (lambda comm, n: energy_study(comm, "both", "yang2017_smooth", n), [("theta_t", 1, 2.0), ("theta_r", 1, 2.0)]),
     # coupled: the P1 temperatures enter the solids stress (p_s, mu_t) and, through drag, the gas, so
-    # the P2 velocities converge at 2 there (their own O(h^3) error is pre-asymptotically visible
-    # on 8-16 cells: rates 2.3-2.5; hence 16-64)
+    # the P2 velocities converge at 2 there; their own O(h^3) error is visible pre-asymptotically
+    # (rates 2.3-2.5 from 8 cells, 2.2 from 16), hence 20-40-80
     "coupled_two_fluid_wall_yang2017":
         (lambda comm, n: coupled_study(comm, "yang2017", n),
-         [("u_s", 2, 2.0), ("u_g", 2, 2.0), ("p", 1, 2.0), ("theta_t", 1, 2.0), ("theta_r", 1, 2.0)], (16, 32, 64)),
+         [("u_s", 2, 2.0), ("u_g", 2, 2.0), ("p", 1, 2.0), ("theta_t", 1, 2.0), ("theta_r", 1, 2.0)], (20, 40, 80)),
 }
 
 

@@ -1,0 +1,92 @@
+"""The balance laws of the two-fluid model as residuals of a state, with the closures of a case.
+
+A *state* f is a dict of fields (dolfinx Functions or UFL expressions) by name: eps_s, u_s, theta_t,
+theta_r and, with gas, u_g, p. ``Closures`` turns a state into the coefficients (kinetic theory,
+g0, drag, friction); each ``*_interior`` function sums the steady interior terms of one balance law
+(forms/), without time derivative and boundary terms, which the caller adds (a time stepper adds
+``forms.*.time_derivative``; a manufactured-solution study its sources). Used by the solver
+(fem_tfm.problem) and by the verification (fem_tfm.verification.mms) alike.
+"""
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import ufl
+
+from forms import gas_momentum as gm
+from forms import granular_energy as ge
+from forms import solids_momentum as sm
+
+from .closures import kinetic_theory as kt
+from .closures.radial_distribution import g0_ma_ahmadi
+
+
+@dataclass
+class Closures:
+    """What a case switches on: particles (rough or smooth), g0, drag (None: no gas), gas
+    properties, gravity, an optional frictional pressure p_f(eps_s) added to p_s."""
+
+    particles: kt.ParticleProperties
+    gravity: object
+    g0: object = g0_ma_ahmadi
+    drag: object = None            # beta_A(f) -> UFL, or None without gas
+    rho_g: float = 1.2
+    mu_g: float = 1.8e-5
+    frictional_pressure: object = None
+
+    def solids(self, f):
+        """Kinetic-theory coefficients at state f (rough-spheres.md; Lun 1984 for smooth spheres)."""
+        theta_r = f.get("theta_r", 0.0)
+        args = (self.particles, f["eps_s"], self.g0(f["eps_s"]), f["theta_t"], theta_r)
+        p_s = kt.solids_pressure(*args)
+        if self.frictional_pressure is not None:
+            p_s = p_s + self.frictional_pressure(f["eps_s"])
+        return SimpleNamespace(
+            p_s=p_s, mu_t=kt.shear_viscosity(*args), mu_r=kt.rotational_viscosity(*args),
+            zeta=kt.bulk_viscosity(*args), kappa_t=kt.conductivity_translational(*args),
+            kappa_r=kt.conductivity_rotational(*args), gamma_t=kt.dissipation_translational(*args),
+            gamma_r=kt.dissipation_rotational(*args), g0=args[2])
+
+    def solids_stress(self, f, c=None):
+        c = c or self.solids(f)
+        return sm.solids_stress(c.p_s, c.mu_t, c.mu_r, c.zeta, f["u_s"])
+
+
+def solids_momentum_interior(cl, f, v, dx):
+    """Convection, stress, gas pressure gradient, drag and gravity of the solids (physics.md §1)."""
+    eps_rho = f["eps_s"] * cl.particles.rho_s
+    F = (sm.convection(eps_rho, f["u_s"], v, dx) + sm.stress_divergence(cl.solids_stress(f), v, dx)
+         + sm.body_force(eps_rho, cl.gravity, v, dx))
+    if cl.drag is not None:
+        F += sm.gas_pressure_gradient(f["eps_s"], f["p"], v, dx) + sm.drag(cl.drag(f), f["u_s"], f["u_g"], v, dx)
+    return F
+
+
+def gas_momentum_interior(cl, f, v, dx):
+    """Convection, stress, pressure gradient, drag and gravity of the gas (physics.md §1)."""
+    eps_g = 1 - f["eps_s"]
+    return (sm.convection(eps_g * cl.rho_g, f["u_g"], v, dx)
+            + sm.stress_divergence(gm.gas_stress(eps_g, cl.mu_g, f["u_g"]), v, dx)
+            + sm.gas_pressure_gradient(eps_g, f["p"], v, dx) + sm.drag(cl.drag(f), f["u_g"], f["u_s"], v, dx)
+            + sm.body_force(eps_g * cl.rho_g, cl.gravity, v, dx))
+
+
+def energy_interior(cl, which, f, w, dx):
+    """The ``which`` ("theta_t" or "theta_r") fluctuation-energy balance: convection, conduction,
+    stress work (translational), collisional sink, and the drag damping 3 beta_A Theta_t.
+    Returns (form, conductivity)."""
+    c = cl.solids(f)
+    eps_rho = f["eps_s"] * cl.particles.rho_s
+    kappa = c.kappa_t if which == "theta_t" else c.kappa_r
+    F = ge.convection(eps_rho, f["u_s"], f[which], w, dx) + ge.conduction(kappa, f[which], w, dx)
+    if which == "theta_t":
+        F += ge.stress_work(cl.solids_stress(f, c), f["u_s"], w, dx) + ge.sink(c.gamma_t, w, dx)
+        if cl.drag is not None:
+            F += ge.sink(3 * cl.drag(f) * f["theta_t"], w, dx)
+    else:
+        F += ge.sink(c.gamma_r, w, dx)
+    return F, kappa
+
+
+def slip2(u):
+    """|u|^2 as the wall models take it."""
+    return ufl.dot(u, u)
