@@ -1,0 +1,242 @@
+"""Problem assembly: what a case switches on, as one blocked nonlinear problem per time step.
+
+Fields (docs/numerics.md): eps_s DG0 (upwind, conservative), u_s P2, Theta_t P1, Theta_r P1 for rough
+spheres, and with gas u_g P2, p P1. The residual is implicit Euler in time over the steady
+interior terms of fem_tfm.equations, the wall terms of each ``[walls.NAME]`` (forms.walls; no
+terms for no-slip and free-slip walls), the inflow/outflow conditions and, for the near-empty
+freeboard, the regularisation the prototype needed (numerics-lessons.md): coefficients evaluated at
+eps_s >= EPS_COEFFICIENT_FLOOR and a solids viscosity active only where eps_s ~ 0.
+"""
+import math
+
+import numpy as np
+import ufl
+from dolfinx import fem, mesh
+from mpi4py import MPI
+
+from forms import continuity, gas_momentum as gm, granular_energy as ge, solids_momentum as sm
+from forms.walls import wall_heat_flux_term, wall_shear_stress_term
+
+from . import equations as eq
+from .case import particle_properties, wall_model
+from .closures.drag import get_drag
+from .closures.frictional import frictional_pressure
+from .closures.radial_distribution import get_radial_distribution
+from .errors import InputError
+from .solvers import blocked_problem, solve
+
+QUADRATURE = 4                 # fixed: UFL's estimate for the closures is in the hundreds
+EPS_COEFFICIENT_FLOOR = 1e-4   # eps_s inside closures and inertia (numerics-lessons.md, run D/E)
+DILUTE_VISCOSITY = 1e-3        # m^2/s, times rho_s eps exp(-eps/0.01): only where eps_s ~ 0 (run E)
+#: field: (family, degree, vector-valued)
+ELEMENTS = {"eps_s": ("DG", 0, False), "u_s": ("Lagrange", 2, True), "theta_t": ("Lagrange", 1, False),
+            "theta_r": ("Lagrange", 1, False), "u_g": ("Lagrange", 2, True), "p": ("Lagrange", 1, False)}
+
+
+def closures_of(case):
+    """The Closures a case selects (kinetic theory, g0, drag, friction)."""
+    props = particle_properties(case)
+    if case.closures.kinetic_theory == "smooth":
+        props = type(props)(d=props.d, rho_s=props.rho_s, e_p=props.e_p, beta_p=-1.0, q=props.q)
+    eps_max = case.particles.eps_max
+    g0_fn = get_radial_distribution(case.closures.radial_distribution)
+    friction = None
+    if case.closures.frictional == "johnson_jackson":
+        jj = case.closures.johnson_jackson
+        friction = lambda e: frictional_pressure(e, jj.fr, jj.n, jj.p, jj.eps_min, eps_max, jj.delta)  # noqa: E731
+    drag = None
+    if case.gas.enabled:
+        law, gas = get_drag(case.closures.drag), case.gas
+        drag = lambda f: law(f["eps_s"], eq.slip2(f["u_g"] - f["u_s"]), gas.rho_g, gas.mu_g, props.d)  # noqa: E731
+    return eq.Closures(particles=props, gravity=ufl.as_vector(case.physics.gravity),
+                       g0=lambda e: g0_fn(e, eps_max=eps_max), drag=drag, rho_g=case.gas.rho_g,
+                       mu_g=case.gas.mu_g, frictional_pressure=friction)
+
+
+def _normal_axis(domain, facets):
+    """The coordinate axis normal to a straight, axis-aligned boundary (strong u.n = 0 needs one)."""
+    fdim = domain.topology.dim - 1
+    x = mesh.compute_midpoints(domain, fdim, facets)
+    spread = np.ptp(x, axis=0) if len(x) else np.zeros(3)
+    spread = domain.comm.allreduce(spread, op=MPI.MAX)
+    flat = [i for i in range(domain.geometry.dim) if spread[i] < 1e-10 * max(spread.max(), 1e-300)]
+    return flat[0] if len(flat) == 1 else None
+
+
+class TwoFluidProblem:
+    """Fields, residual and boundary conditions of a case on a tagged mesh; ``step(dt)`` solves one
+    implicit Euler step from the stored old state."""
+
+    def __init__(self, case, tagged, petsc_options=None):
+        self.case, self.tm = case, tagged
+        self.domain = domain = tagged.mesh
+        self.cl = closures_of(case)
+        self.gas = case.gas.enabled
+        rough = case.closures.kinetic_theory == "rough"
+        names = ["eps_s", "u_s", "theta_t"] + (["theta_r"] if rough else []) + (["u_g", "p"] if self.gas else [])
+        gdim = domain.geometry.dim
+        spaces = {}
+        for k in names:
+            family, degree, vector = ELEMENTS[k]
+            spaces[k] = fem.functionspace(domain, (family, degree, (gdim,)) if vector else (family, degree))
+        self.fields = {k: fem.Function(spaces[k], name=k) for k in names}
+        self.old = {k: fem.Function(spaces[k], name=k + "_old") for k in names}
+        self.dt = fem.Constant(domain, float(case.time.dt if case.time else 1.0))
+        md = {"quadrature_degree": QUADRATURE}
+        self.dx = ufl.dx(domain=domain, metadata=md)
+        self.ds = ufl.Measure("ds", domain=domain, subdomain_data=tagged.facet_tags, metadata=md)
+        self.dS = ufl.dS(domain=domain, metadata=md)
+        self.n = ufl.FacetNormal(domain)
+        tests = dict(zip(names, ufl.TestFunctions(ufl.MixedFunctionSpace(*spaces.values()))))
+        self.bcs = []
+        self.residual = self._residual(tests)
+        self.problem = blocked_problem(self.residual, list(self.fields.values()), self.bcs,
+                                       options=petsc_options, name="tfm")
+        self.initialise()
+
+    # -- residual -----------------------------------------------------------------------------
+    def _coefficient_state(self, f):
+        return {**f, "eps_s": ufl.max_value(f["eps_s"], EPS_COEFFICIENT_FLOOR)}
+
+    def _residual(self, v):
+        f, old, dx, dt, cl = self.fields, self.old, self.dx, self.dt, self.cl
+        fc = self._coefficient_state(f)
+        rho_s = cl.particles.rho_s
+        eps_rho = fc["eps_s"] * rho_s
+        F = (continuity.time_derivative(f["eps_s"], old["eps_s"], v["eps_s"], dt, dx)
+             + continuity.upwind_flux(f["eps_s"], f["u_s"], v["eps_s"], self.n, self.dS, self.ds))
+        nu_dilute = DILUTE_VISCOSITY * rho_s * fc["eps_s"] * ufl.exp(-fc["eps_s"] / 0.01)
+        F += (sm.time_derivative(eps_rho, f["u_s"], old["u_s"], v["u_s"], dt, dx)
+              + eq.solids_momentum_interior(cl, fc, v["u_s"], dx)
+              + nu_dilute * ufl.inner(ufl.grad(f["u_s"]), ufl.grad(v["u_s"])) * dx)
+        for which in [k for k in ("theta_t", "theta_r") if k in f]:
+            F += (ge.time_derivative(eps_rho, f[which], old[which], v[which], dt, dx)
+                  + eq.energy_interior(cl, which, fc, v[which], dx)[0])
+        if self.gas:
+            eps_g = 1 - f["eps_s"]
+            F += (sm.time_derivative(eps_g * cl.rho_g, f["u_g"], old["u_g"], v["u_g"], dt, dx)
+                  + eq.gas_momentum_interior(cl, f, v["u_g"], dx)
+                  + gm.mixture_volume(eps_g, f["u_g"], f["eps_s"], f["u_s"], v["p"], dx)
+                  + ufl.dot(eps_g * f["u_g"] + f["eps_s"] * f["u_s"], self.n) * v["p"] * self.ds)
+        return F + self._walls(fc, v) + self._inlet_outlet()
+
+    def _walls(self, fc, v):
+        F = 0
+        gdim = self.domain.geometry.dim
+        for name, spec in (self.case.walls or {}).items():
+            tag = self.tm.facet_tag(name, key=f"walls.{name}")
+            facets = self.tm.facet_tags.find(tag)
+            model = wall_model(self.case, name)
+            u_wall = np.array(spec.velocity, dtype=float)
+            Vs = self.fields["u_s"].function_space
+            if model.name == "no_slip":
+                self.bcs.append(fem.dirichletbc(u_wall, fem.locate_dofs_topological(Vs, gdim - 1, facets), Vs))
+            else:
+                axis = _normal_axis(self.domain, facets)
+                if axis is None:
+                    raise InputError(f"walls.{name}", name, "a straight wall along a coordinate axis (u_s.n = 0 "
+                                                           "is imposed on that component)")
+                Vc = Vs.sub(axis)
+                self.bcs.append(fem.dirichletbc(0.0, fem.locate_dofs_topological(Vc, gdim - 1, facets), Vc))
+            if self.gas:
+                Vg = self.fields["u_g"].function_space
+                self.bcs.append(fem.dirichletbc(np.zeros(gdim), fem.locate_dofs_topological(Vg, gdim - 1, facets), Vg))
+            if model.natural:
+                slip = self.fields["u_s"] - ufl.as_vector(u_wall)
+                fl = model.fluxes(eq.slip2(slip), fc["eps_s"], self.cl.g0(fc["eps_s"]), self.cl.particles.rho_s,
+                                  fc["theta_t"], fc.get("theta_r"))
+                ds = self.ds(tag)
+                F += wall_shear_stress_term(fl.shear_coefficient, slip, v["u_s"], self.n, ds)
+                F += wall_heat_flux_term(fl.heat_flux_t, v["theta_t"], ds)
+                if "theta_r" in v and model.uses_theta_r:
+                    F += wall_heat_flux_term(fl.heat_flux_r, v["theta_r"], ds)
+        return F
+
+    def _inlet_outlet(self):
+        case, gdim = self.case, self.domain.geometry.dim
+        if case.inlet is not None:
+            facets = self.tm.facet_tags.find(self.tm.facet_tag(case.inlet.boundary, key="inlet.boundary"))
+            for k in ("u_s",) + (("u_g",) if self.gas else ()):
+                V = self.fields[k].function_space
+                value = np.zeros(gdim)
+                if k == "u_g":
+                    value[gdim - 1] = case.inlet.superficial_velocity   # against gravity, eps_s = 0 inflow
+                self.bcs.append(fem.dirichletbc(value, fem.locate_dofs_topological(V, gdim - 1, facets), V))
+        if self.gas:
+            facets = self.tm.facet_tags.find(self.tm.facet_tag(case.outlet.boundary, key="outlet.boundary"))
+            Q = self.fields["p"].function_space
+            self.bcs.append(fem.dirichletbc(fem.Constant(self.domain, float(case.outlet.pressure)),
+                                            fem.locate_dofs_topological(Q, gdim - 1, facets), Q))
+        return 0
+
+    # -- state ---------------------------------------------------------------------------------
+    def initialise(self):
+        """Initial fields of ``[initial]``: a uniform eps_s or a packed layer, gas at the inlet
+        velocity, solids at rest, the granular temperatures given; p hydrostatic over the bed."""
+        ini, case, gdim = self.case.initial, self.case, self.domain.geometry.dim
+
+        def eps0(x):
+            if ini.eps_s is not None:
+                return np.full(x.shape[1], ini.eps_s)
+            return np.where(x[gdim - 1] <= ini.bed_height, ini.eps_s_bed, ini.eps_s_freeboard)
+
+        f = self.fields
+        f["eps_s"].interpolate(eps0)
+        f["u_s"].x.array[:] = 0.0
+        f["theta_t"].x.array[:] = ini.theta_t
+        if "theta_r" in f:
+            f["theta_r"].x.array[:] = ini.theta_r
+        if self.gas:
+            U = case.inlet.superficial_velocity if case.inlet is not None else 0.0
+            f["u_g"].interpolate(lambda x: np.vstack([np.zeros(x.shape[1])] * (gdim - 1) + [np.full(x.shape[1], U)]))
+            g = abs(case.physics.gravity[gdim - 1])
+            top = self.domain.comm.allreduce(self.domain.geometry.x[:, gdim - 1].max(), op=MPI.MAX)
+            height, eps_bed = (top, ini.eps_s) if ini.eps_s is not None else (ini.bed_height, ini.eps_s_bed)
+            # hydrostatic: the weight of the solids above (gas weight neglected)
+            f["p"].interpolate(lambda x: case.outlet.pressure
+                               + case.particles.rho_s * g * eps_bed * np.clip(height - x[gdim - 1], 0, None))
+        for k in f:
+            f[k].x.scatter_forward()
+        self.store()
+
+    def store(self):
+        for k, fn in self.fields.items():
+            self.old[k].x.array[:] = fn.x.array
+
+    def restore(self):
+        for k, fn in self.fields.items():
+            fn.x.array[:] = self.old[k].x.array
+
+    def step(self, dt):
+        """One implicit Euler step of size dt from the stored state; returns (iterations, history).
+        Raises SolveError when Newton fails (the fields are then restored)."""
+        self.dt.value = dt
+        try:
+            return solve(self.problem)
+        except Exception:
+            self.restore()
+            raise
+
+    # -- diagnostics ---------------------------------------------------------------------------
+    def solids_volume(self):
+        return self.domain.comm.allreduce(fem.assemble_scalar(fem.form(self.fields["eps_s"] * ufl.dx(domain=self.domain))),
+                                          op=MPI.SUM)
+
+    def solids_outflow_rate(self):
+        """int eps_s u_s.n ds over the whole boundary (m^3/s per unit depth)."""
+        form = fem.form(self.fields["eps_s"] * ufl.dot(self.fields["u_s"], self.n) * self.ds)
+        return self.domain.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+
+    def bounds(self):
+        comm = self.domain.comm
+        out = {}
+        for k in ("eps_s", "theta_t"):
+            a = self.fields[k].x.array
+            lo = comm.allreduce(a.min() if a.size else math.inf, op=MPI.MIN)
+            hi = comm.allreduce(a.max() if a.size else -math.inf, op=MPI.MAX)
+            out[k] = (lo, hi)
+        return out
+
+    def dofs(self):
+        return sum(fn.function_space.dofmap.index_map.size_global * fn.function_space.dofmap.index_map_bs
+                   for fn in self.fields.values())
