@@ -57,8 +57,11 @@ def _normal_axis(domain, facets):
     """The coordinate axis normal to a straight, axis-aligned boundary (strong u.n = 0 needs one)."""
     fdim = domain.topology.dim - 1
     x = mesh.compute_midpoints(domain, fdim, facets)
-    spread = np.ptp(x, axis=0) if len(x) else np.zeros(3)
-    spread = domain.comm.allreduce(spread, op=MPI.MAX)
+    lo = x.min(axis=0) if len(x) else np.full(3, np.inf)
+    hi = x.max(axis=0) if len(x) else np.full(3, -np.inf)
+    domain.comm.Allreduce(MPI.IN_PLACE, lo, op=MPI.MIN)
+    domain.comm.Allreduce(MPI.IN_PLACE, hi, op=MPI.MAX)
+    spread = hi - lo
     flat = [i for i in range(domain.geometry.dim) if spread[i] < 1e-10 * max(spread.max(), 1e-300)]
     return flat[0] if len(flat) == 1 else None
 

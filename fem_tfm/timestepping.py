@@ -1,0 +1,116 @@
+"""Adaptive implicit time stepping: cut and retry a failed or unacceptable step, grow on easy ones.
+
+A step is rejected when Newton fails (SNES reason <= 0, NaN residual included) or when the new
+state leaves the admissible set: a non-finite value, eps_s < -EPS_TOLERANCE or >= eps_max, or
+Theta_t, Theta_r <= 0. The message says which field failed and where. Every change of dt is
+reported through ``log``.
+"""
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from mpi4py import MPI
+
+from .solvers import SolveError
+
+EPS_TOLERANCE = 1e-8
+EASY_STEP = 3      # Newton iterations at or below which dt grows
+
+
+@dataclass
+class StepLog:
+    steps: int = 0
+    rejected: int = 0
+    iterations: list = field(default_factory=list)
+    dt_history: list = field(default_factory=list)   # [t, dt] of accepted steps
+    changes: list = field(default_factory=list)      # [t, old dt, new dt, reason]
+    solve_time_s: float = 0.0
+
+
+def _worst(problem, name, values, bad):
+    """'name = value at (x, y)' of the worst offending dof (over all ranks)."""
+    comm = problem.domain.comm
+    fn = problem.fields[name]
+    bs = fn.function_space.dofmap.index_map_bs
+    n_owned = fn.function_space.dofmap.index_map.size_local * bs
+    v = values[:n_owned]
+    idx = np.flatnonzero(bad[:n_owned])
+    local = (float(v[idx[0]]), tuple(fn.function_space.tabulate_dof_coordinates()[idx[0] // bs])) if idx.size else None
+    found = [x for x in comm.allgather(local) if x is not None]
+    if not found:
+        return None
+    val, xyz = found[0]
+    return f"{name} = {val:.3g} at ({', '.join(f'{c:.4g}' for c in xyz[:problem.domain.geometry.dim])})"
+
+
+def admissible(problem):
+    """None if the state is admissible, else the reason (which field, where)."""
+    eps_max = problem.case.particles.eps_max
+    checks = []
+    for name, fn in problem.fields.items():
+        a = fn.x.array
+        checks.append((name, a, ~np.isfinite(a)))
+    a = problem.fields["eps_s"].x.array
+    checks.append(("eps_s", a, (a < -EPS_TOLERANCE) | (a >= eps_max)))
+    for name in ("theta_t", "theta_r"):
+        if name in problem.fields:
+            a = problem.fields[name].x.array
+            checks.append((name, a, a <= 0.0))
+    for name, a, bad in checks:
+        comm = problem.domain.comm
+        if comm.allreduce(int(bad.any()), op=MPI.MAX):
+            return _worst(problem, name, a, bad) or f"{name} out of range"
+    return None
+
+
+class TimeStepper:
+    """Advance ``problem`` (a TwoFluidProblem) with the ``[time]`` settings of its case."""
+
+    def __init__(self, problem, log=print):
+        self.problem, self.cfg, self.log = problem, problem.case.time, log
+        self.record = StepLog()
+
+    def _change(self, t, old, new, why):
+        self.record.changes.append([t, old, new, why])
+        self.log(f"  t = {t:.6g} s: dt {old:.3g} -> {new:.3g} s ({why})")
+
+    def run(self, t=0.0, end_time=None, dt=None, on_accept=None):
+        """Step from t to end_time; returns (status, t reached). ``on_accept(t, step)`` after each
+        accepted step (output, checkpoints, progress)."""
+        cfg, pb, rec = self.cfg, self.problem, self.record
+        end = cfg.end_time if end_time is None else end_time
+        dt = cfg.dt if dt is None else dt
+        while t < end * (1 - 1e-12):
+            dt_try = min(dt, end - t)
+            t0 = time.perf_counter()
+            try:
+                its, _ = pb.step(dt_try)
+                why = admissible(pb)
+            except SolveError as err:
+                its, why = None, str(err).split(";")[0]
+            rec.solve_time_s += time.perf_counter() - t0
+            if why is not None:
+                pb.restore()
+                rec.rejected += 1
+                if not cfg.adaptive or dt_try * cfg.cut < cfg.dt_min:
+                    return f"failed at t = {t:.6g} s: {why}", t
+                dt = dt_try * cfg.cut
+                self._change(t, dt_try, dt, f"rejected: {why}")
+                continue
+            pb.store()
+            t += dt_try
+            rec.steps += 1
+            rec.iterations.append(its)
+            rec.dt_history.append([t, dt_try])
+            if on_accept is not None:
+                on_accept(t, rec.steps)
+            if cfg.adaptive and its <= EASY_STEP and dt < cfg.dt_max:
+                new = min(dt * cfg.growth, cfg.dt_max)
+                self._change(t, dt, new, f"{its} Newton iterations")
+                dt = new
+        return "completed", t
+
+    def newton_statistics(self):
+        its = self.record.iterations
+        return (float(np.mean(its)) if its else math.nan), (int(max(its)) if its else 0)
