@@ -98,17 +98,31 @@ def _check(args):
     print(f"  unknowns  : {', '.join(fields)}")
     print(f"  particles : d = {case.particles.d:g} m, rho_s = {case.particles.rho_s:g} kg/m^3, "
           f"kinetic theory {case.closures.kinetic_theory}, g0 {case.closures.radial_distribution}")
-    print(f"  gas       : " + (f"drag {case.closures.drag}" if case.gas.enabled else "none (dry granular flow)"))
+    print("  gas       : " + (f"drag {case.closures.drag}" if case.gas.enabled else "none (dry granular flow)"))
     for name in case.walls or {}:
         model = wall_model(case, name)
         terms = "nonlinear ds terms" if model.natural else "no wall terms"
         print(f"  wall {name:12s}: {model.name} ({terms})")
 
 
+def _run(args):
+    from .run import run_case
+
+    summary = run_case(args.case, overrides=args.set or (), output=args.output, end_time=args.end_time,
+                       restart=args.restart)
+    return 0 if summary.status == "completed" else 1
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="fem-tfm", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     _wall_parser(sub)
+    r = sub.add_parser("run", help="run a case (also under mpirun -n N)")
+    r.add_argument("case", help="case file (TOML)")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case value (repeatable)")
+    r.add_argument("--output", help="output folder (default: output.folder of the case)")
+    r.add_argument("--end-time", type=float, help="stop at this time instead of time.end_time")
+    r.add_argument("--restart", help="resume from this checkpoint folder (<output>/checkpoints)")
     c = sub.add_parser("check", help="validate a case file without running it")
     c.add_argument("case", help="case file (TOML)")
     c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case value (repeatable)")
@@ -117,6 +131,8 @@ def main(argv=None):
     m.add_argument("--study", action="append", help="run only this study (repeatable)")
     args = parser.parse_args(argv)
     try:
+        if args.command == "run":
+            return _run(args)
         if args.command == "mms":
             _mms(args)
         elif args.command == "check":

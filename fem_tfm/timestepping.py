@@ -75,9 +75,9 @@ class TimeStepper:
         self.record.changes.append([t, old, new, why])
         self.log(f"  t = {t:.6g} s: dt {old:.3g} -> {new:.3g} s ({why})")
 
-    def run(self, t=0.0, end_time=None, dt=None, on_accept=None):
-        """Step from t to end_time; returns (status, t reached). ``on_accept(t, step)`` after each
-        accepted step (output, checkpoints, progress)."""
+    def run(self, t=0.0, end_time=None, dt=None, on_accept=None, on_reject=None):
+        """Step from t to end_time; returns (status, t reached). ``on_accept(t, dt, iterations)``
+        after each accepted step (output, checkpoints, progress), ``on_reject(t, dt, reason)``."""
         cfg, pb, rec = self.cfg, self.problem, self.record
         end = cfg.end_time if end_time is None else end_time
         dt = cfg.dt if dt is None else dt
@@ -93,6 +93,8 @@ class TimeStepper:
             if why is not None:
                 pb.restore()
                 rec.rejected += 1
+                if on_reject is not None:
+                    on_reject(t, dt_try, why)
                 if not cfg.adaptive or dt_try * cfg.cut < cfg.dt_min:
                     return f"failed at t = {t:.6g} s: {why}", t
                 dt = dt_try * cfg.cut
@@ -104,7 +106,7 @@ class TimeStepper:
             rec.iterations.append(its)
             rec.dt_history.append([t, dt_try])
             if on_accept is not None:
-                on_accept(t, rec.steps)
+                on_accept(t, dt_try, its)
             if cfg.adaptive and its <= EASY_STEP and dt < cfg.dt_max:
                 new = min(dt * cfg.growth, cfg.dt_max)
                 self._change(t, dt, new, f"{its} Newton iterations")

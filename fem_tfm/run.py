@@ -1,0 +1,91 @@
+"""``fem-tfm run``: a case from its file to ParaView output, summary.json and checkpoints.
+
+Output folder: ``fields.xdmf`` (+ .h5, open by absolute path) time series, ``summary.json``
+(rewritten at every output step and at the end, also after a failure), ``case.toml`` (the
+resolved case), ``checkpoints/`` (atomic; a killed run resumes with ``--restart``).
+"""
+import os
+import time
+
+from mpi4py import MPI
+
+from .case import case_to_toml, check_boundaries, load_case
+from .mesh import build_mesh
+from .output import FieldWriter, Summary, read_checkpoint, write_checkpoint
+from .problem import TwoFluidProblem
+from .timestepping import TimeStepper
+
+UNITS = {"eps_s": "1", "u_s": "m/s", "theta_t": "m^2/s^2", "theta_r": "m^2/s^2", "u_g": "m/s", "p": "Pa"}
+OUTPUT_NAME = {"p_g": "p"}   # case output names -> problem field names
+
+
+def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=print):
+    """Run the case file ``path``; returns the Summary. Collective."""
+    comm = MPI.COMM_WORLD
+    say = log if comm.rank == 0 else (lambda *a: None)
+    case = load_case(path, overrides)
+    if case.time is None:
+        raise SystemExit("fem-tfm run: steady cases are not supported yet (set [time])")
+    folder = os.path.abspath(output or case.output.folder)
+    os.makedirs(folder, exist_ok=True)
+    if comm.rank == 0:
+        with open(os.path.join(folder, "case.toml"), "w") as fh:
+            fh.write(case_to_toml(case))
+    m = case.mesh
+    tagged = build_mesh(m.script, dict(m.parameters or {})) if m.script else build_mesh(msh_file=m.file)
+    check_boundaries(case, tagged.groups)
+    t0 = time.perf_counter()
+    problem = TwoFluidProblem(case, tagged, petsc_options=dict(case.solver.petsc or {}))
+    summary = Summary(comm, case=os.path.abspath(path), ranks=comm.size)
+    summary.set(jit_time_s=time.perf_counter() - t0)   # forms are compiled on construction
+    summary.set_dofs(problem.dofs())
+    t, step = 0.0, 0
+    if restart:
+        _, t, step, extra = read_checkpoint(restart, tagged.mesh, problem.fields)
+        problem.store()
+        summary.restore(extra["summary"])
+        say(f"restarted from {restart} at t = {t:.6g} s (step {step})")
+    else:
+        summary.set(solids_volume_initial=problem.solids_volume(), solids_volume_net_inflow=0.0)
+    names = [OUTPUT_NAME.get(k, k) for k in case.output.fields]
+    writer = FieldWriter(comm, folder, {k: problem.fields[k] for k in names}, units={k: UNITS[k] for k in names},
+                         basename="fields" if not restart else f"fields_from_{step}")
+    writer.write(t)
+    state = {"step": step, "net_inflow": summary.values.get("solids_volume_net_inflow") or 0.0}
+    say(f"{case.source}: {problem.dofs()} dofs on {comm.size} rank(s), t = {t:g} -> "
+        f"{end_time or case.time.end_time:g} s, output in {folder}")
+
+    def on_accept(t_new, dt, its):
+        state["step"] += 1
+        state["net_inflow"] -= problem.solids_outflow_rate() * dt
+        summary.record_step(t_new, dt, True, its)
+        every, chk = case.output.every_n_steps, case.output.checkpoint_every
+        if state["step"] % every == 0:
+            with summary.timed("output"):
+                writer.write(t_new)
+                summary.observe_fields(eps_s=problem.fields["eps_s"], theta_t=problem.fields["theta_t"])
+                summary.write(folder)
+            say(f"t = {t_new:.6g} s  dt = {dt:.3g} s  step {state['step']}  Newton {its}")
+        if state["step"] % chk == 0:
+            with summary.timed("checkpoint"):
+                write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.fields, t_new,
+                                 state["step"], extra={"summary": summary.state()})
+
+    def on_reject(t_at, dt, why):
+        summary.record_step(t_at, dt, False, reason=why)
+
+    stepper = TimeStepper(problem, log=say)
+    status, t = stepper.run(t, end_time, on_accept=on_accept, on_reject=on_reject)
+    if state["step"] % case.output.every_n_steps:
+        writer.write(t)        # the final state, unless just written
+    writer.close()
+    write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.fields, t, state["step"],
+                     extra={"summary": summary.state()})   # the end state, to continue a run later
+    summary.observe_fields(eps_s=problem.fields["eps_s"], theta_t=problem.fields["theta_t"])
+    summary.set(solids_volume_final=problem.solids_volume(), solids_volume_net_inflow=state["net_inflow"],
+                solve_time_s=stepper.record.solve_time_s)
+    summary.finish("completed" if status == "completed" else "failed", None if status == "completed" else status)
+    summary.write(folder)
+    say(f"{status}; {summary.steps} steps, {summary.rejected_steps} rejected; summary in {folder}/summary.json")
+    return summary
+

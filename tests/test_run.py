@@ -1,0 +1,56 @@
+"""fem-tfm run: output, summary.json contract, and a killed run resumed from its checkpoint."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CASE = os.path.join(ROOT, "tests", "cases", "closed_box.toml")
+FEM_TFM = os.path.join(os.path.dirname(sys.executable), "fem-tfm")
+CONTRACT = ["status", "t_reached", "steps", "rejected_steps", "newton_iterations_mean", "newton_iterations_max",
+            "dofs", "ranks", "wall_time_s", "assembly_time_s", "solve_time_s", "jit_time_s",
+            "solids_volume_initial", "solids_volume_final", "solids_volume_net_inflow", "eps_s_min",
+            "eps_s_max", "theta_t_min"]
+
+
+def _run(*args):
+    r = subprocess.run([FEM_TFM, "run", CASE, *args], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return r
+
+
+def _final_fields(folder):
+    from mpi4py import MPI
+
+    from fem_tfm.output import read_checkpoint
+
+    functions, t, step, _ = read_checkpoint(os.path.join(folder, "checkpoints"), MPI.COMM_SELF)
+    return t, step, {k: f.x.array.copy() for k, f in functions.items()}
+
+
+def test_run_writes_paraview_series_and_summary(tmp_path):
+    out = tmp_path / "run"
+    r = _run("--output", str(out), "--set", "output.every_n_steps=2")
+    assert "completed" in r.stdout
+    s = json.loads((out / "summary.json").read_text())
+    assert all(k in s for k in CONTRACT) and s["status"] == "completed" and s["steps"] == 10
+    assert abs(s["solids_volume_final"] - s["solids_volume_initial"]) <= 1e-10 * s["solids_volume_initial"]
+    assert s["eps_s_min"] >= 0 and s["theta_t_min"] > 0 and s["ranks"] == 1
+    xdmf = (out / "fields.xdmf").read_text()
+    assert xdmf.count('<Time Value="') >= 6 and "eps_s" in xdmf and (out / "fields.h5").exists()
+
+
+def test_killed_run_resumes_and_ends_where_an_uninterrupted_run_ends(tmp_path):
+    full, part = tmp_path / "full", tmp_path / "part"
+    _run("--output", str(full))
+    _run("--output", str(part), "--end-time", "0.005")          # "killed" at t = 0.005 (checkpoint there)
+    _run("--output", str(part), "--restart", str(part / "checkpoints"))
+    t_full, step_full, a = _final_fields(full)
+    t_part, step_part, b = _final_fields(part)
+    assert t_part == t_full and step_part == step_full == 10
+    for k in a:
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-12, atol=1e-300, err_msg=k)
+    s = json.loads((part / "summary.json").read_text())
+    assert s["steps"] == 10 and s["status"] == "completed"
