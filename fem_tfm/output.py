@@ -804,6 +804,18 @@ def write_checkpoint(folder, mesh, functions, t, step, extra=None, keep=2):
     return final
 
 
+def _load_files(comm, path, files):
+    """{key: arrays} of the rank files ``files`` ({key: file name}); a damaged file on any rank
+    raises CheckpointDamaged on all."""
+    data, err = {}, None
+    try:
+        data = {k: _load_npz(os.path.join(path, f)) for k, f in files.items()}
+    except Exception as ex:  # noqa: BLE001
+        err = f"{path}: {ex!r}"
+    _agree(comm, err, CheckpointDamaged)
+    return data
+
+
 def _load_npz(path):
     with np.load(path) as z:
         return {k: z[k] for k in z.files}
@@ -868,15 +880,10 @@ def _read_one(path, target, names):
     same_layout = (not rebuilt) and meta["ranks"] == comm.size
 
     # load: this rank's file (same rank count), or all files (another partition)
-    data, err = {}, None
-    try:
-        if same_layout:
-            data[comm.rank] = _load_npz(os.path.join(path, f"rank_{comm.rank:05d}.npz"))
-        else:
-            data = {i: _load_npz(os.path.join(path, f)) for i, f in enumerate(files)}
-    except Exception as ex:  # noqa: BLE001
-        err = f"{path}: {ex!r}"
-    _agree(comm, err, CheckpointDamaged)
+    if same_layout:
+        data = _load_files(comm, path, {comm.rank: f"rank_{comm.rank:05d}.npz"})
+    else:
+        data = _load_files(comm, path, dict(enumerate(files)))
 
     mesh = target
     if rebuilt:
@@ -932,12 +939,7 @@ def _read_one(path, target, names):
             last_read_info.clear()
             last_read_info.update(path=path, mode="same-partition", rebuilt_mesh=False)
             return out, meta["t"], meta["step"], meta["extra"], mesh
-        err = None  # another partition on the same rank count: load every file
-        try:
-            data = {i: _load_npz(os.path.join(path, f)) for i, f in enumerate(files)}
-        except Exception as ex:  # noqa: BLE001
-            err = f"{path}: {ex!r}"
-        _agree(comm, err, CheckpointDamaged)
+        data = _load_files(comm, path, dict(enumerate(files)))  # another partition, same rank count
 
     # general path: match cells by original input index, dofs by their position in the cell
     err = None
