@@ -117,10 +117,13 @@ class TwoFluidProblem:
                   + eq.energy_interior(cl, which, fc, v[which], dx)[0])
         if self.gas:
             eps_g = 1 - f["eps_s"]
+            # boundary eps_s as the upwind continuity flux sees it: 0 where solids would flow in,
+            # so the inlet's gas volume flux is the superficial velocity itself
+            eps_b = ufl.conditional(ufl.gt(ufl.dot(f["u_s"], self.n), 0.0), f["eps_s"], 0.0)
             F += (sm.time_derivative(eps_g * cl.rho_g, f["u_g"], old["u_g"], v["u_g"], dt, dx)
-                  + eq.gas_momentum_interior(cl, f, v["u_g"], dx)
+                  + eq.gas_momentum_interior(cl, fc, v["u_g"], dx)   # the same floored eps_s and drag as the solids
                   + gm.mixture_volume(eps_g, f["u_g"], f["eps_s"], f["u_s"], v["p"], dx)
-                  + ufl.dot(eps_g * f["u_g"] + f["eps_s"] * f["u_s"], self.n) * v["p"] * self.ds)
+                  + ufl.dot((1 - eps_b) * f["u_g"] + eps_b * f["u_s"], self.n) * v["p"] * self.ds)
         return F + self._walls(fc, v) + self._inlet_outlet()
 
     def _walls(self, fc, v):
@@ -143,7 +146,7 @@ class TwoFluidProblem:
                 self.bcs.append(fem.dirichletbc(0.0, fem.locate_dofs_topological(Vc, gdim - 1, facets), Vc))
             if self.gas:
                 Vg = self.fields["u_g"].function_space
-                self.bcs.append(fem.dirichletbc(np.zeros(gdim), fem.locate_dofs_topological(Vg, gdim - 1, facets), Vg))
+                self.bcs.append(fem.dirichletbc(u_wall, fem.locate_dofs_topological(Vg, gdim - 1, facets), Vg))
             if model.natural:
                 slip = self.fields["u_s"] - ufl.as_vector(u_wall)
                 fl = model.fluxes(eq.slip2(slip), fc["eps_s"], self.cl.g0(fc["eps_s"]), self.cl.particles.rho_s,
@@ -226,9 +229,12 @@ class TwoFluidProblem:
                                           op=MPI.SUM)
 
     def solids_outflow_rate(self):
-        """int eps_s u_s.n ds over the whole boundary (m^3/s per unit depth)."""
-        form = fem.form(self.fields["eps_s"] * ufl.dot(self.fields["u_s"], self.n) * self.ds)
-        return self.domain.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+        """The solids volume leaving through the boundary (m^3/s per unit depth): the upwind
+        boundary flux of the continuity equation (outflow only; no solids flow in)."""
+        if not hasattr(self, "_outflow_form"):
+            un = ufl.dot(self.fields["u_s"], self.n)
+            self._outflow_form = fem.form(ufl.conditional(ufl.gt(un, 0.0), self.fields["eps_s"] * un, 0.0) * self.ds)
+        return self.domain.comm.allreduce(fem.assemble_scalar(self._outflow_form), op=MPI.SUM)
 
     def bounds(self):
         comm = self.domain.comm

@@ -19,13 +19,32 @@ UNITS = {"eps_s": "1", "u_s": "m/s", "theta_t": "m^2/s^2", "theta_r": "m^2/s^2",
 OUTPUT_NAME = {"p_g": "p"}   # case output names -> problem field names
 
 
+def _refuse_unimplemented(case):
+    """Case values the schema accepts but this solver does not do yet: an error, not silence."""
+    from .errors import InputError
+    from .solvers import PRESETS
+
+    if case.physics.steady:
+        raise InputError("physics.steady", True, "false (steady solves are not implemented yet)")
+    if case.time.scheme != "bdf1":
+        raise InputError("time.scheme", case.time.scheme, "bdf1 (BDF2 is not implemented yet)")
+    if case.solver.preset not in PRESETS:
+        raise InputError("solver.preset", case.solver.preset, "one of " + ", ".join(PRESETS) + " (others not implemented yet)")
+
+
+def solver_options(case):
+    """PETSc options: the preset's, then solver.snes_*, then [solver.petsc]."""
+    s = case.solver
+    opts = {k: s[k] for k in ("snes_rtol", "snes_atol", "snes_max_it") if s.get(k) is not None}
+    return {**opts, **dict(s.petsc or {})}
+
+
 def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=print):
     """Run the case file ``path``; returns the Summary. Collective."""
     comm = MPI.COMM_WORLD
     say = log if comm.rank == 0 else (lambda *a: None)
     case = load_case(path, overrides)
-    if case.time is None:
-        raise SystemExit("fem-tfm run: steady cases are not supported yet (set [time])")
+    _refuse_unimplemented(case)
     folder = os.path.abspath(output or case.output.folder)
     os.makedirs(folder, exist_ok=True)
     if comm.rank == 0:
@@ -35,16 +54,17 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
     tagged = build_mesh(m.script, dict(m.parameters or {})) if m.script else build_mesh(msh_file=m.file)
     check_boundaries(case, tagged.groups)
     t0 = time.perf_counter()
-    problem = TwoFluidProblem(case, tagged, petsc_options=dict(case.solver.petsc or {}))
+    problem = TwoFluidProblem(case, tagged, petsc_options=solver_options(case))
     summary = Summary(comm, case=os.path.abspath(path), ranks=comm.size)
     summary.set(jit_time_s=time.perf_counter() - t0)   # forms are compiled on construction
     summary.set_dofs(problem.dofs())
-    t, step = 0.0, 0
+    t, step, dt = 0.0, 0, case.time.dt
     if restart:
         _, t, step, extra = read_checkpoint(restart, tagged.mesh, problem.fields)
         problem.store()
         summary.restore(extra["summary"])
-        say(f"restarted from {restart} at t = {t:.6g} s (step {step})")
+        dt = extra.get("dt", dt)
+        say(f"restarted from {restart} at t = {t:.6g} s (step {step}, dt = {dt:.3g} s)")
     else:
         summary.set(solids_volume_initial=problem.solids_volume(), solids_volume_net_inflow=0.0)
     names = [OUTPUT_NAME.get(k, k) for k in case.output.fields]
@@ -69,18 +89,18 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
         if state["step"] % chk == 0:
             with summary.timed("checkpoint"):
                 write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.fields, t_new,
-                                 state["step"], extra={"summary": summary.state()})
+                                 state["step"], extra={"summary": summary.state(), "dt": stepper.next_dt})
 
     def on_reject(t_at, dt, why):
         summary.record_step(t_at, dt, False, reason=why)
 
     stepper = TimeStepper(problem, log=say)
-    status, t = stepper.run(t, end_time, on_accept=on_accept, on_reject=on_reject)
+    status, t = stepper.run(t, end_time, dt=dt, on_accept=on_accept, on_reject=on_reject)
     if state["step"] % case.output.every_n_steps:
         writer.write(t)        # the final state, unless just written
     writer.close()
     write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.fields, t, state["step"],
-                     extra={"summary": summary.state()})   # the end state, to continue a run later
+                     extra={"summary": summary.state(), "dt": stepper.next_dt})   # the end state, to continue later
     summary.observe_fields(eps_s=problem.fields["eps_s"], theta_t=problem.fields["theta_t"])
     summary.set(solids_volume_final=problem.solids_volume(), solids_volume_net_inflow=state["net_inflow"],
                 solve_time_s=stepper.record.solve_time_s)

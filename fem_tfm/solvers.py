@@ -8,7 +8,7 @@ DIRECT_MUMPS = {
     "snes_type": "newtonls", "snes_linesearch_type": "bt", "snes_rtol": 1e-10, "snes_atol": 1e-12,
     "snes_max_it": 30, "ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps",
 }
-PRESETS = {"direct_mumps": DIRECT_MUMPS}
+PRESETS = {"direct_mumps": DIRECT_MUMPS}   # fieldsplit / GAMG presets: not implemented yet
 _prefixes = itertools.count()
 
 
@@ -58,6 +58,7 @@ def _jacobian_blocks(F, fields):
 def solve(problem):
     """Run SNES; return the iteration count and residual norms, raise SolveError on divergence."""
     history = []
+    problem.solver.cancelMonitor()   # setMonitor adds one: without this they pile up, one per solve
     problem.solver.setMonitor(lambda snes, it, norm: history.append(float(norm)))
     problem.solve()
     reason = problem.solver.getConvergedReason()

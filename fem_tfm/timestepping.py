@@ -29,7 +29,7 @@ class StepLog:
 
 
 def _worst(problem, name, values, bad):
-    """'name = value at (x, y)' of the worst offending dof (over all ranks)."""
+    """'name = value at (x, y)' of the first offending dof (lowest rank, lowest index)."""
     comm = problem.domain.comm
     fn = problem.fields[name]
     bs = fn.function_space.dofmap.index_map_bs
@@ -70,6 +70,7 @@ class TimeStepper:
     def __init__(self, problem, log=print):
         self.problem, self.cfg, self.log = problem, problem.case.time, log
         self.record = StepLog()
+        self.next_dt = self.cfg.dt
 
     def _change(self, t, old, new, why):
         self.record.changes.append([t, old, new, why])
@@ -105,12 +106,13 @@ class TimeStepper:
             rec.steps += 1
             rec.iterations.append(its)
             rec.dt_history.append([t, dt_try])
-            if on_accept is not None:
-                on_accept(t, dt_try, its)
             if cfg.adaptive and its <= EASY_STEP and dt < cfg.dt_max:
                 new = min(dt * cfg.growth, cfg.dt_max)
                 self._change(t, dt, new, f"{its} Newton iterations")
                 dt = new
+            self.next_dt = dt   # what a checkpoint written now must resume with
+            if on_accept is not None:
+                on_accept(t, dt_try, its)
         return "completed", t
 
     def newton_statistics(self):

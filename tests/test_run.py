@@ -43,14 +43,22 @@ def test_run_writes_paraview_series_and_summary(tmp_path):
 
 
 def test_killed_run_resumes_and_ends_where_an_uninterrupted_run_ends(tmp_path):
-    full, part = tmp_path / "full", tmp_path / "part"
-    _run("--output", str(full))
-    _run("--output", str(part), "--end-time", "0.005")          # "killed" at t = 0.005 (checkpoint there)
-    _run("--output", str(part), "--restart", str(part / "checkpoints"))
+    """Restart from an intermediate checkpoint (as a killed run would) with dt growing (dt_max > dt),
+    so the checkpoint must also carry the step size."""
+    from fem_tfm.output import list_checkpoints
+
+    full, resumed = tmp_path / "full", tmp_path / "resumed"
+    grow = ("--set", "time.dt_max=4e-3", "--set", "output.checkpoint_every=2")
+    _run("--output", str(full), *grow)
+    older = list_checkpoints(str(full / "checkpoints"))[-2]        # the one before the end state
+    _run("--output", str(resumed), "--restart", str(older), *grow)
     t_full, step_full, a = _final_fields(full)
-    t_part, step_part, b = _final_fields(part)
-    assert t_part == t_full and step_part == step_full == 10
+    t_res, step_res, b = _final_fields(resumed)
+    assert t_res == t_full and step_res == step_full
     for k in a:
         np.testing.assert_allclose(b[k], a[k], rtol=1e-12, atol=1e-300, err_msg=k)
-    s = json.loads((part / "summary.json").read_text())
-    assert s["steps"] == 10 and s["status"] == "completed"
+    s_full = json.loads((full / "summary.json").read_text())
+    s_res = json.loads((resumed / "summary.json").read_text())
+    assert s_res["steps"] == s_full["steps"] and s_res["status"] == "completed"
+    assert [dt for _, dt in s_res["dt_history"]] == [dt for _, dt in s_full["dt_history"]]
+    assert len({dt for _, dt in s_full["dt_history"]}) > 1          # dt did grow

@@ -33,10 +33,11 @@ mu) a wall friction at or below it.
     from fem_tfm.closures.kinetic_theory import ParticleProperties
     from fem_tfm.walls import get_model
     from fem_tfm.walls.parameters import WallParameters
-    props = ParticleProperties(d=1e-3, rho_s=2500.0, e_p=0.95, beta_p=0.3)
-    wall = get_model("johnson_jackson", WallParameters(phi=0.1, e=0.9))
+    props = ParticleProperties(d=1e-3, rho_s=2500.0, e_p=0.95)            # smooth spheres
+    wall = get_model("yang2017", WallParameters(mu=0.5, e=0.9, beta=0.3))
     r = solve_shear_flow(props, wall, gap=0.04, wall_speed=1.0, mean_eps_s=0.3)
     r.profile_dict()      # {"y": [...], "eps_s": [...], "u_s": [...], "theta_t": [...], "theta_r": [...]}
+    r.profile_dict(y_fem) # the same fields at the FEM's nodes (solve_bvp's interpolant)
 """
 import math
 import time
@@ -47,14 +48,15 @@ from scipy.integrate import solve_bvp
 from scipy.optimize import brentq
 
 from ..closures import kinetic_theory as kt
-from ..closures.radial_distribution import g0_ma_ahmadi
+from ..closures.radial_distribution import EPS_MAX as G0_EPS_MAX, g0_ma_ahmadi
 
-__all__ = ["ShearFlowError", "ShearFlowResult", "solve_shear_flow", "critical_wall_friction",
+__all__ = ["ShearFlowError", "ShearFlowResult", "solve_shear_flow", "critical_wall_friction", "equation_residuals",
            "wall_stress_ratio_bound", "homogeneous_shear", "shear_flow_from_case"]
 
 THETA_MIN = 1e-12        # dimensionless Theta_t/U_w^2 floor inside the pressure inversion only
 SLIDING_V2 = 1e12        # v^2 = V^2/(2 Theta (1+lambda)) standing in for "all sliding" (S/N = mu (1 - O(1/v^2)))
 MAX_NODES = 20000
+START_MAX_NODES = 5000   # a continuation's first (direct) solve gives up earlier
 MU_R_WORK = ("translational", "rotational")
 
 
@@ -155,7 +157,8 @@ def wall_stress_ratio_bound(model, lam=0.0):
 class ShearFlowResult:
     """Steady Couette-flow profiles (SI) and wall diagnostics.
 
-    y, eps_s, u_s (x-velocity), theta_t, theta_r, g0: arrays on the solver's final nodes (0..gap);
+    y, eps_s, u_s (x-velocity), theta_t, theta_r (zeros for smooth spheres), g0: arrays on the
+    solver's final nodes (0..gap);
     pressure P (Pa), shear_stress S = tau_yx (Pa, constant), stress_ratio = {"bottom": S/N, "top": S/N}
     with N the wall model's normal stress; slip = {"bottom": U(0)+U_w, "top": U(H)-U_w} (m/s);
     heat_flux_t / heat_flux_r = {"bottom": Q, "top": Q} (W/m^2, supplied by each wall);
@@ -191,12 +194,12 @@ class ShearFlowResult:
         the collocation tolerance); eps_s is recomputed from the pressure constraint exactly."""
         y = np.asarray(y, dtype=float)
         z = self._sol.sol(y / self.gap)
-        U, V = self.wall_speed, self.wall_speed
+        V = self.wall_speed
         th_t = z[1] * V * V
         th_r = z[3] * V * V if self.rough else np.zeros_like(th_t)
         eps = _eps_from_pressure(self.props, self._g0fun,
                                  self.pressure / (self.props.rho_s * np.maximum(th_t, THETA_MIN * V * V)))
-        return {"y": y, "eps_s": eps, "u_s": z[0] * U + self._offset, "theta_t": th_t, "theta_r": th_r}
+        return {"y": y, "eps_s": eps, "u_s": z[0] * V + self._offset, "theta_t": th_t, "theta_r": th_r}
 
     def profile_dict(self, y=None):
         """{"y", "eps_s", "u_s", "theta_t", "theta_r"} as lists (the profile.json format); at the
@@ -248,8 +251,8 @@ class _Problem:
         out.append(eps)
         return np.vstack(out)
 
-    def wall(self, zw, p, which, mu=None):
-        """(c, Q_t, Q_r, N) at a wall from the end state zw; u_wall = -1 (bottom) or +1 (top)."""
+    def wall(self, zw, p, which):
+        """((c, Q_t, Q_r, N), slip) at a wall from the end state zw; u_wall/U_w = -1 (bottom), +1 (top)."""
         model = self.models[0 if which == "bottom" else 1]
         V = self.V
         eps, g, th_t, th_r = self.state(zw[:, None], p)
@@ -448,7 +451,7 @@ def solve_shear_flow(props, wall_model, gap, wall_speed, mean_eps_s, g0=g0_ma_ah
     if emax is not None and float(np.max(result.eps_s)) > emax:
         info["warnings"].append(f"max eps_s = {float(np.max(result.eps_s)):.4f} lies beyond the g0 cap "
                                 f"(eps_s > {emax:.4f}, where g0 is tangent-continued): a frozen dense core")
-    result.info.update(nodes=int(sol.x.size), niter=int(sol.niter), max_rms_residual=float(np.max(sol.rms_residuals)),
+    result.info.update(mu_r_work=mu_r_work, nodes=int(sol.x.size), niter=int(sol.niter), max_rms_residual=float(np.max(sol.rms_residuals)),
                        continuation=path, solve_time=time.perf_counter() - t_start)
     return result
 
@@ -485,6 +488,14 @@ def _continuation_plans(prob, bounded):
                       sorted(set(starts)), t))
     if prob.rough and not any(m.uses_theta_r for m in models) and props.beta_p > -0.99:
         plans.append(("beta_p", lambda v: problem(new_props=replace(props, beta_p=v)), [-0.99], props.beta_p))
+    mean0, gap0 = 0.2, min(prob.H, 20 * props.d)
+    if abs(prob.mean - mean0) > 0.02 or prob.H > 1.2 * gap0:
+        # a thin, dilute layer first: v in [0, 1] takes (mean_eps_s, gap) from (0.2, 20 d) to the target
+        def thin(v):
+            q = problem()
+            q.mean, q.H = mean0 + (prob.mean - mean0) * v, gap0 * (prob.H / gap0) ** v
+            return q
+        plans.append(("(mean_eps_s, gap) from (0.2, 20 d): v", thin, [0.0], 1.0))
     return plans
 
 
@@ -502,7 +513,7 @@ def _solve_continued(build, start, target, x, tol, max_nodes, max_solves=40):
     loose = max(tol, 1e-6)
     prob = build(start)
     z, p = prob.guess(x)
-    sol, _ = _run_bvp(prob, x, z, p, loose, max_nodes)
+    sol, _ = _run_bvp(prob, x, z, p, loose, min(max_nodes, START_MAX_NODES))
     if not _acceptable(sol, prob.rough):
         return None, []
     path, t, step, n = [start], start, (target - start) / 4, 1
@@ -543,6 +554,41 @@ def _result(prob, sol, info):
         heat_flux_t={w: v[1] for w, v in walls.items()}, heat_flux_r={w: v[2] for w, v in walls.items()},
         mean_eps_s_achieved=float(z[-1, -1]), gap=H, wall_speed=V, mean_eps_s=prob.mean, rough=prob.rough,
         props=prob.props, models=prob.models, info=dict(info), _sol=sol, _g0fun=prob.g0)
+
+
+def equation_residuals(result, n=4001, y=None, fields=None):
+    """The 1-D equations re-evaluated by finite differences (np.gradient, second order) on a profile:
+    by default the result's interpolant on n uniform points, or ``fields`` (a profile_dict-like
+    mapping with y, eps_s, u_s, theta_t, theta_r, e.g. an FEM line-out) with the result's P and S.
+    Independent of the solver's first-order variables (no q, no M). Returns the max relative
+    residuals: pressure |p_s - P|/P, momentum |(mu_t + mu_r) U' - S|/|S|, energy_t and energy_r
+    (|div(kappa grad Theta) + work - gamma|, over max |gamma_t| resp. the largest of |gamma_r|,
+    |work_r| and the t-r collisional exchange G B (Theta_t - Theta_r), gamma_r being a near-cancellation),
+    and mass |int eps_s dy/H - mean_eps_s| (trapezoid); the energy residuals skip two points at
+    each end (one-sided nested differences). FD errors are O(h^2): use a fine grid."""
+    props, S, P = result.props, result.shear_stress, result.pressure
+    d = dict(fields) if fields is not None else result.evaluate(np.linspace(0.0, result.gap, n) if y is None else y)
+    yy, eps, U, tt = (np.asarray(d[k], dtype=float) for k in ("y", "eps_s", "u_s", "theta_t"))
+    tr = np.asarray(d["theta_r"], dtype=float) if result.rough else 0 * tt
+    g = result._g0fun(eps)
+    mu_t, mu_r, k_t, k_r, gam_t, gam_r = _bulk(props, eps, g, tt, tr)
+    dU = np.gradient(U, yy, edge_order=2)
+    if result.info.get("mu_r_work", "translational") == "translational":
+        work_t, work_r = (mu_t + mu_r) * dU ** 2, 0 * dU
+    else:
+        work_t, work_r = mu_t * dU ** 2, mu_r * dU ** 2
+    cond_t = np.gradient(k_t * np.gradient(tt, yy, edge_order=2), yy, edge_order=2)
+    inner = slice(2, -2)   # the nested one-sided differences at the ends are only first order
+    out = {"pressure": float(np.max(np.abs(kt.solids_pressure(props, eps, g, tt) - P)) / P),
+           "momentum": float(np.max(np.abs((mu_t + mu_r) * dU - S)) / abs(S)),
+           "energy_t": float(np.max(np.abs(cond_t + work_t - gam_t)[inner]) / np.max(np.abs(gam_t))),
+           "mass": float(abs(np.trapezoid(eps, yy) / result.gap - result.mean_eps_s))}
+    if result.rough:
+        cond_r = np.gradient(k_r * np.gradient(tr, yy, edge_order=2), yy, edge_order=2)
+        scale = max(np.max(np.abs(gam_r)), np.max(np.abs(work_r)),
+                    np.max(np.abs(kt.collision_exchange(props, eps, g, tt, tr))), 1e-300)
+        out["energy_r"] = float(np.max(np.abs(cond_r + work_r - gam_r)[inner]) / scale)
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -699,6 +745,9 @@ def shear_flow_from_case(case, mean_eps_s=None, **kw):
 
     def g0(e):
         return g0_fun(e, eps_max=eps_max)
+
+    if eps_max == G0_EPS_MAX:
+        g0 = g0_fun   # the registered function itself (its cap is then known to the warnings)
 
     models, speeds = [], []
     for name in ("bottom", "top"):
