@@ -2,6 +2,7 @@
 the distributor is the superficial velocity, and it leaves through the outlet (mixture volume)."""
 import os
 
+import fem_tfm  # noqa: F401  (dolfinx_solver before dolfinx)
 import ufl
 from dolfinx import fem
 
