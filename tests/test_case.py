@@ -86,7 +86,7 @@ def test_shear_flow_loads_without_its_script():
     assert case.physics.steady is True and case.time.dt is None
     assert case.closures.kinetic_theory == "rough" and case.particles.beta_p == 0.33
     assert case.walls.top.velocity == (1.0, 0.0) and case.walls.bottom.velocity == (-1.0, 0.0)
-    assert dict(case.mesh.parameters) == {"width": 0.1, "gap": 0.05, "cell_size": 0.0025}
+    assert dict(case.mesh.parameters) == {"width": 0.1, "gap": 0.02, "cell_size": 0.0005}
     assert case.output.fields == ("eps_s", "u_s", "theta_t", "theta_r")  # no gas fields
     assert not particle_properties(case).smooth
     assert wall_model(case, "top").p.q == case.particles.q

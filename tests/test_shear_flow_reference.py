@@ -204,11 +204,15 @@ def test_profile_dict_is_the_profile_json_format():
     assert len(at["y"]) == 11 and abs(at["theta_r"][0] - r.theta_r[0]) < 1e-12 * r.theta_r[0]
 
 
-def test_the_shear_flow_case_as_written_has_no_steady_state():
-    """cases/shear_flow.toml: yang2017 walls with mu = 0.1, far below mu_crit ~ 0.46 for its particles,
-    gap and (initial) solids fraction."""
+def test_the_shear_flow_case_has_a_steady_state_and_not_below_the_critical_friction():
+    """cases/shear_flow.toml (yang2017 walls, mu = 0.6, 20 d gap, mean solids fraction 0.2) is on the
+    solvable side; with its walls' mu = 0.1 (below mu_crit ~ 0.47) it has no steady state."""
     from fem_tfm.case import load_case
 
-    case = load_case(os.path.join(ROOT, "cases", "shear_flow.toml"), check_files=False)
+    path = os.path.join(ROOT, "cases", "shear_flow.toml")
+    case = load_case(path, check_files=False)
+    r = shear_flow_from_case(case)
+    assert all(0 < sn < 0.6 for sn in r.stress_ratio.values())
+    low = load_case(path, overrides=["walls.top.mu=0.1", "walls.bottom.mu=0.1"], check_files=False)
     with pytest.raises(ShearFlowError, match=r"mu = 0\.1 is at or below the critical"):
-        shear_flow_from_case(case)
+        shear_flow_from_case(low)

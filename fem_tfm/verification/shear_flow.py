@@ -743,11 +743,8 @@ def shear_flow_from_case(case, mean_eps_s=None, **kw):
     g0_fun = get_radial_distribution(case.closures.radial_distribution)
     eps_max = pa.eps_max
 
-    def g0(e):
-        return g0_fun(e, eps_max=eps_max)
-
-    if eps_max == G0_EPS_MAX:
-        g0 = g0_fun   # the registered function itself (its cap is then known to the warnings)
+    # the registered function itself where possible (its cap is then known to the warnings)
+    g0 = g0_fun if eps_max == G0_EPS_MAX else (lambda e: g0_fun(e, eps_max=eps_max))
 
     models, speeds = [], []
     for name in ("bottom", "top"):
