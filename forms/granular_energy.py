@@ -12,7 +12,7 @@ import ufl
 
 
 def time_derivative(eps_rho, theta, theta_old, w, dt, dx):
-    """(3/2) eps rho_s (Theta - Theta_old)/dt w (implicit Euler; BDF2 passes its own combination)."""
+    """(3/2) eps rho_s (Theta - Theta_old)/dt w (implicit Euler)."""
     return 1.5 * eps_rho * (theta - theta_old) / dt * w * dx
 
 
