@@ -23,7 +23,8 @@ from .closures.radial_distribution import g0_ma_ahmadi
 @dataclass
 class Closures:
     """What a case switches on: particles (rough or smooth), g0, drag (None: no gas), gas
-    properties, gravity, an optional frictional pressure p_f(eps_s) added to p_s."""
+    properties, gravity, an optional frictional pressure p_f(eps_s) added to p_s and frictional
+    viscosity mu_f(p_f, I2D) added to mu_t (Johnson-Jackson-Schaeffer, physics.md §2.4)."""
 
     particles: kt.ParticleProperties
     gravity: object
@@ -32,16 +33,22 @@ class Closures:
     rho_g: float = 1.2
     mu_g: float = 1.8e-5
     frictional_pressure: object = None
+    frictional_viscosity: object = None
 
     def solids(self, f):
         """Kinetic-theory coefficients at state f (rough-spheres.md; Lun 1984 for smooth spheres)."""
         theta_r = f.get("theta_r", 0.0)
         args = (self.particles, f["eps_s"], self.g0(f["eps_s"]), f["theta_t"], theta_r)
-        p_s = kt.solids_pressure(*args)
+        p_s, mu_t = kt.solids_pressure(*args), kt.shear_viscosity(*args)
         if self.frictional_pressure is not None:
-            p_s = p_s + self.frictional_pressure(f["eps_s"])
+            p_f = self.frictional_pressure(f["eps_s"])
+            p_s = p_s + p_f
+            if self.frictional_viscosity is not None:
+                D = ufl.sym(ufl.grad(f["u_s"]))
+                dev = D - ufl.tr(D) / len(f["u_s"]) * ufl.Identity(len(f["u_s"]))
+                mu_t = mu_t + self.frictional_viscosity(p_f, 0.5 * ufl.inner(dev, dev))
         return SimpleNamespace(
-            p_s=p_s, mu_t=kt.shear_viscosity(*args), mu_r=kt.rotational_viscosity(*args),
+            p_s=p_s, mu_t=mu_t, mu_r=kt.rotational_viscosity(*args),
             zeta=kt.bulk_viscosity(*args), kappa_t=kt.conductivity_translational(*args),
             kappa_r=kt.conductivity_rotational(*args), gamma_t=kt.dissipation_translational(*args),
             gamma_r=kt.dissipation_rotational(*args), g0=args[2])

@@ -20,7 +20,7 @@ from forms.walls import wall_heat_flux_term, wall_shear_stress_term
 from . import equations as eq
 from .case import particle_properties, wall_model
 from .closures.drag import get_drag
-from .closures.frictional import frictional_pressure
+from .closures.frictional import frictional_pressure, frictional_viscosity
 from .closures.radial_distribution import get_radial_distribution
 from .errors import InputError
 from .solvers import blocked_problem, solve
@@ -40,17 +40,18 @@ def closures_of(case):
         props = type(props)(d=props.d, rho_s=props.rho_s, e_p=props.e_p, beta_p=-1.0, q=props.q)
     eps_max = case.particles.eps_max
     g0_fn = get_radial_distribution(case.closures.radial_distribution)
-    friction = None
+    friction = viscosity = None
     if case.closures.frictional == "johnson_jackson":
         jj = case.closures.johnson_jackson
         friction = lambda e: frictional_pressure(e, jj.fr, jj.n, jj.p, jj.eps_min, eps_max, jj.delta)  # noqa: E731
+        viscosity = lambda p_f, i2: frictional_viscosity(p_f, i2, jj.phi, jj.rate_floor)  # noqa: E731
     drag = None
     if case.gas.enabled:
         law, gas = get_drag(case.closures.drag), case.gas
         drag = lambda f: law(f["eps_s"], eq.slip2(f["u_g"] - f["u_s"]), gas.rho_g, gas.mu_g, props.d)  # noqa: E731
     return eq.Closures(particles=props, gravity=ufl.as_vector(case.physics.gravity),
                        g0=lambda e: g0_fn(e, eps_max=eps_max), drag=drag, rho_g=case.gas.rho_g,
-                       mu_g=case.gas.mu_g, frictional_pressure=friction)
+                       mu_g=case.gas.mu_g, frictional_pressure=friction, frictional_viscosity=viscosity)
 
 
 def _normal_axis(domain, facets):

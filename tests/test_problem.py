@@ -24,3 +24,36 @@ def test_superficial_velocity_enters_and_leaves():
     width = case.mesh.parameters.width
     out = fem.assemble_scalar(fem.form(ufl.dot(flux, n) * pb.ds(tagged.facet_tag("outlet"))))
     assert abs(out / width - case.inlet.superficial_velocity) < 1e-6 * case.inlet.superficial_velocity
+
+
+def test_case_friction_adds_pressure_and_schaeffer_viscosity():
+    """closures.frictional = johnson_jackson adds p_f to p_s and p_f sin(phi)/(2 sqrt(I2D + floor^2))
+    to mu_t; in simple shear u = (G y, 0), I2D = G^2/4 (docs/bulk-closures.md)."""
+    import math
+
+    import numpy as np
+    from ufl_eval import DOMAIN, CompiledClosure
+
+    from fem_tfm.closures import kinetic_theory as kt
+    from fem_tfm.closures.frictional import frictional_pressure
+    from fem_tfm.problem import closures_of
+
+    case = load_case(os.path.join(ROOT, "cases", "fluidised_bed.toml"), overrides=COARSE)
+    cl = closures_of(case)
+    x = ufl.SpatialCoordinate(DOMAIN)
+
+    def coefficients(eps, theta, shear_rate):
+        c = cl.solids({"eps_s": eps, "theta_t": theta, "u_s": ufl.as_vector([shear_rate * x[1], 0 * x[0]])})
+        return [c.p_s, c.mu_t]
+
+    comp = CompiledClosure(coefficients, 3)
+    jj, eps_max = case.closures.johnson_jackson, case.particles.eps_max
+    for eps, theta, G in ((0.58, 1e-4, 3.0), (0.45, 1e-3, 10.0)):
+        (p_s, mu_t), _ = comp([eps, theta, G])
+        g0 = cl.g0(np.float64(eps))
+        p_f = frictional_pressure(np.float64(eps), jj.fr, jj.n, jj.p, jj.eps_min, eps_max, jj.delta)
+        mu_f = p_f * math.sin(math.radians(jj.phi)) / (2 * math.sqrt(G * G / 4 + jj.rate_floor ** 2))
+        props = cl.particles
+        np.testing.assert_allclose(p_s, kt.solids_pressure(props, eps, g0, theta) + p_f, rtol=1e-12)
+        np.testing.assert_allclose(mu_t, kt.shear_viscosity(props, eps, g0, theta) + mu_f, rtol=1e-12)
+        assert (p_f > 0) == (eps > jj.eps_min)
