@@ -116,6 +116,8 @@ class TwoFluidProblem:
         for which in [k for k in ("theta_t", "theta_r") if k in f]:
             F += (ge.time_derivative(eps_rho, f[which], old[which], v[which], dt, dx)
                   + eq.energy_interior(cl, which, fc, v[which], dx)[0])
+        # the dilute viscosity's work heats Theta_t like any stress work (energy stays consistent)
+        F += ge.stress_work(nu_dilute * ufl.grad(f["u_s"]), f["u_s"], v["theta_t"], dx)
         if self.gas:
             eps_g = 1 - f["eps_s"]
             # boundary eps_s as the upwind continuity flux sees it: 0 where solids would flow in,
