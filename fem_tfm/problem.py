@@ -92,8 +92,11 @@ class TwoFluidProblem:
         self.dS = ufl.dS(domain=domain, metadata=md)
         self.n = ufl.FacetNormal(domain)
         tests = dict(zip(names, ufl.TestFunctions(ufl.MixedFunctionSpace(*spaces.values()))))
-        self.bcs = []
+        self.bcs = []                         # filled by _residual (walls) and _inlet_outlet_conditions
         self.residual = self._residual(tests)
+        self._inlet_outlet_conditions()
+        un = ufl.dot(self.fields["u_s"], self.n)
+        self._outflow_form = fem.form(ufl.conditional(ufl.gt(un, 0.0), self.fields["eps_s"] * un, 0.0) * self.ds)
         self.problem = blocked_problem(self.residual, list(self.fields.values()), self.bcs,
                                        options=petsc_options, name="tfm")
         self.initialise()
@@ -127,7 +130,7 @@ class TwoFluidProblem:
                   + eq.gas_momentum_interior(cl, fc, v["u_g"], dx)   # the same floored eps_s and drag as the solids
                   + gm.mixture_volume(eps_g, f["u_g"], f["eps_s"], f["u_s"], v["p"], dx)
                   + ufl.dot((1 - eps_b) * f["u_g"] + eps_b * f["u_s"], self.n) * v["p"] * self.ds)
-        return F + self._walls(fc, v) + self._inlet_outlet()
+        return F + self._walls(fc, v)
 
     def _walls(self, fc, v):
         F = 0
@@ -161,7 +164,9 @@ class TwoFluidProblem:
                     F += wall_heat_flux_term(fl.heat_flux_r, v["theta_r"], ds)
         return F
 
-    def _inlet_outlet(self):
+    def _inlet_outlet_conditions(self):
+        """Dirichlet data: gas at the superficial velocity and solids at rest on the inlet, the
+        outlet pressure; the outlet is otherwise natural (do-nothing, upwind outflow)."""
         case, gdim = self.case, self.domain.geometry.dim
         if case.inlet is not None:
             facets = self.tm.facet_tags.find(self.tm.facet_tag(case.inlet.boundary, key="inlet.boundary"))
@@ -176,7 +181,6 @@ class TwoFluidProblem:
             Q = self.fields["p"].function_space
             self.bcs.append(fem.dirichletbc(fem.Constant(self.domain, float(case.outlet.pressure)),
                                             fem.locate_dofs_topological(Q, gdim - 1, facets), Q))
-        return 0
 
     # -- state ---------------------------------------------------------------------------------
     def initialise(self):
@@ -234,9 +238,6 @@ class TwoFluidProblem:
     def solids_outflow_rate(self):
         """The solids volume leaving through the boundary (m^3/s per unit depth): the upwind
         boundary flux of the continuity equation (outflow only; no solids flow in)."""
-        if not hasattr(self, "_outflow_form"):
-            un = ufl.dot(self.fields["u_s"], self.n)
-            self._outflow_form = fem.form(ufl.conditional(ufl.gt(un, 0.0), self.fields["eps_s"] * un, 0.0) * self.ds)
         return self.domain.comm.allreduce(fem.assemble_scalar(self._outflow_form), op=MPI.SUM)
 
     def bounds(self):
