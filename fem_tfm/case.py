@@ -261,8 +261,8 @@ SCHEMA = (
     Section("physics", "Global physics.", (
         Key("gravity", "vector", (0.0, -9.81), "m/s^2", "gravitational acceleration (2 components for a "
             "2-D mesh, 3 for 3-D)", length=(2, 3)),
-        Key("steady", "bool", False, doc="solve the steady equations (no time derivative, e.g. a shear "
-            "flow); `[time]` is then not needed"),
+        Key("steady", "bool", False, doc="solve for the steady state (e.g. a shear flow) by the "
+            "pseudo-transient continuation of `[steady]`; `[time]` is then not needed"),
     )),
     Section("particles", "The particles (one solids phase) and their collisions.", (
         Key("d", "real", REQUIRED, "m", "particle diameter", lo=0.0, lo_open=True),
@@ -371,6 +371,22 @@ SCHEMA = (
         Key("cut", "real", 0.5, "", "factor applied to dt after a failed step (down to dt_min)",
             lo=0.0, hi=1.0, lo_open=True, hi_open=True),
     )),
+    Section("steady", "Pseudo-transient continuation to a steady state (with `physics.steady = true`): "
+            "implicit Euler in a pseudo-time whose step grows geometrically (cut on a failed step) "
+            "until the steady residual, the residual without time derivatives, has fallen by "
+            "`tolerance` from its initial value. It conserves the solids volume exactly, which "
+            "fixes the steady eps_s of a closed domain.", (
+        Key("dt", "real", REQUIRED, "s", "first pseudo-time step (a fraction of the fastest relaxation "
+            "time, e.g. of the granular temperature)", lo=0.0, lo_open=True),
+        Key("dt_max", "real", Derived("1e8 dt", lambda d, c: 1e8 * d["steady"]["dt"]), "s",
+            "largest pseudo-time step", lo="steady.dt"),
+        Key("growth", "real", 2.0, "", "factor applied to the step after a converged one", lo=1.0,
+            lo_open=True),
+        Key("tolerance", "real", 1e-10, "", "steady residual norm relative to the initial one at which "
+            "the state is steady", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        Key("max_steps", "integer", 400, "", "pseudo-time steps before the run stops as not steady",
+            lo=1),
+    ), optional=True, required_if=("physics.steady", True)),
     Section("solver", "Nonlinear (PETSc SNES) and linear solver. PETSc options are layered: the "
             "preset's, then the `snes_*` keys given here, then `[solver.petsc]`.", (
         Key("preset", "choice", "direct_mumps", doc="named PETSc option set",

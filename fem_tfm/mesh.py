@@ -55,10 +55,11 @@ def check_parameters(module, parameters, key="mesh.parameters"):
         if name not in allowed:
             raise InputError(f"{key}.{name}", value, "one of " + ", ".join(allowed))
         typ = allowed[name][0]
-        ok = isinstance(value, bool) if typ is bool else isinstance(value, (int, float)) and not isinstance(value, bool)
+        ok = (isinstance(value, bool) if typ is bool else isinstance(value, int) if typ is int
+              else isinstance(value, (int, float))) and (typ is bool or not isinstance(value, bool))
         if not ok:
-            raise InputError(f"{key}.{name}", value, f"a {typ.__name__}")
-        if typ is float and not value > 0:
+            raise InputError(f"{key}.{name}", value, "an integer" if typ is int else f"a {typ.__name__}")
+        if typ in (float, int) and not value > 0:
             raise InputError(f"{key}.{name}", value, "(0, inf)")
 
 

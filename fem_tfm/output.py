@@ -6,6 +6,8 @@
   sidecar ``fields.json`` holding the units. The unit is also part of each ParaView array name:
   ``u_s [m s^-1]``.
 * :class:`Summary` accumulates the run statistics and writes ``summary.json`` atomically.
+* :func:`line_profile` samples every field of a run on a line mesh (the gap of meshes/gap1d.py)
+  for ``profile.json``.
 * :func:`write_checkpoint` / :func:`read_checkpoint` save and restore Functions, time, step and a
   JSON ``extra`` dict so that a killed run resumes exactly: per-rank ``.npz`` files in a folder that
   appears by an atomic rename only once it is complete, keyed by the mesh's original cell
@@ -36,7 +38,7 @@ from . import __version__
 __all__ = ["FieldWriter", "Summary", "SUMMARY_KEYS", "CheckpointError", "CheckpointDamaged",
            "write_checkpoint", "read_checkpoint", "last_read_info", "list_checkpoints",
            "latest_checkpoint", "array_name", "unit_label", "integrate", "field_min_max",
-           "global_dofs", "atomic_write_json"]
+           "global_dofs", "atomic_write_json", "line_profile"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -125,6 +127,63 @@ def atomic_write_json(path, data):
             os.remove(tmp)
     _fsync_dir(folder)
     return path
+
+
+def _components(name, values):
+    """{name: values} for a scalar, {name_x: ..., name_y: ...} for a vector (columns)."""
+    values = np.asarray(values)
+    if values.ndim == 1 or values.shape[1] == 1:
+        return {name: values.reshape(-1).tolist()}
+    return {f"{name}_{'xyz'[i]}": values[:, i].tolist() for i in range(values.shape[1])}
+
+
+def line_profile(fields, boundaries=()):
+    """Every field along a line mesh (tdim 1), for ``profile.json``. Collective; the result is
+    complete on rank 0 (None elsewhere).
+
+    Fields are sampled at the cell midpoints (where DG0, P1 and P2 are all at their most
+    accurate), sorted along the line: ``{"coordinate": axis name, "<axis>": [...], "eps_s":
+    [...], "u_s_x": [...], ...}``. ``boundaries`` = [(name, vertex indices)] adds, under
+    ``"walls"``, each end's state: the fields at the end point (DG0 from the cell there)."""
+    f0 = next(iter(fields.values()))
+    mesh = f0.function_space.mesh
+    if mesh.topology.dim != 1:
+        raise ValueError(f"line_profile needs a line mesh (tdim 1), got tdim {mesh.topology.dim}")
+    comm, gdim = mesh.comm, mesh.geometry.dim
+    cells = np.arange(mesh.topology.index_map(1).size_local, dtype=np.int32)
+    x = dolfinx.mesh.compute_midpoints(mesh, 1, cells)
+    spread = np.ptp(mesh.geometry.x[:, :gdim], axis=0) if len(mesh.geometry.x) else np.zeros(gdim)
+    comm.Allreduce(MPI.IN_PLACE, spread, op=MPI.MAX)
+    axis = int(np.argmax(spread))
+    local = {"x": x[:, axis], **{k: np.reshape(fn.eval(x, cells), (len(cells), -1)) for k, fn in fields.items()}}
+    mesh.topology.create_connectivity(0, 1)
+    v2c = mesh.topology.connectivity(0, 1)
+    n_owned_v = mesh.topology.index_map(0).size_local
+    ends = []
+    for name, vertices in boundaries:
+        for v in vertices:
+            if v < n_owned_v:
+                c = np.array([v2c.links(v)[0]], dtype=np.int32)
+                p = mesh.geometry.x[dolfinx.mesh.entities_to_geometry(mesh, 0, np.array([v], dtype=np.int32))[0]]
+                ends.append((name, float(p[0, axis]), {k: np.reshape(fn.eval(p, c), -1) for k, fn in fields.items()}))
+    gathered = comm.gather((local, ends), root=0)
+    if comm.rank != 0:
+        return None
+    order = np.argsort(np.concatenate([g[0]["x"] for g in gathered]))
+    name_of_axis = "xyz"[axis]
+    out = {"coordinate": name_of_axis,
+           name_of_axis: np.concatenate([g[0]["x"] for g in gathered])[order].tolist()}
+    for k in fields:
+        out.update(_components(k, np.concatenate([g[0][k] for g in gathered])[order]))
+    walls = {}
+    for name, pos, vals in (e for g in gathered for e in g[1]):
+        entry = {name_of_axis: pos}
+        for k, val in vals.items():
+            entry.update({c: v[0] for c, v in _components(k, np.atleast_2d(val)).items()})
+        walls[name] = entry
+    if walls:
+        out["walls"] = walls
+    return out
 
 
 def global_dofs(*spaces_or_functions):

@@ -55,15 +55,19 @@ def closures_of(case):
 
 
 def _normal_axis(domain, facets):
-    """The coordinate axis normal to a straight, axis-aligned boundary (strong u.n = 0 needs one)."""
+    """The coordinate axis normal to a straight, axis-aligned boundary (strong u.n = 0 needs one).
+    The ends of a line mesh (meshes/gap1d.py) are normal to the line's own axis."""
     fdim = domain.topology.dim - 1
-    x = mesh.compute_midpoints(domain, fdim, facets)
+    x = domain.geometry.x if fdim == 0 else mesh.compute_midpoints(domain, fdim, facets)
     lo = x.min(axis=0) if len(x) else np.full(3, np.inf)
     hi = x.max(axis=0) if len(x) else np.full(3, -np.inf)
     domain.comm.Allreduce(MPI.IN_PLACE, lo, op=MPI.MIN)
     domain.comm.Allreduce(MPI.IN_PLACE, hi, op=MPI.MAX)
     spread = hi - lo
     flat = [i for i in range(domain.geometry.dim) if spread[i] < 1e-10 * max(spread.max(), 1e-300)]
+    if fdim == 0:
+        along = [i for i in range(domain.geometry.dim) if i not in flat]
+        return along[0] if len(along) == 1 else None
     return flat[0] if len(flat) == 1 else None
 
 
@@ -74,6 +78,7 @@ class TwoFluidProblem:
     def __init__(self, case, tagged, petsc_options=None):
         self.case, self.tm = case, tagged
         self.domain = domain = tagged.mesh
+        self.fdim = domain.topology.dim - 1
         self.cl = closures_of(case)
         self.gas = case.gas.enabled
         rough = case.closures.kinetic_theory == "rough"
@@ -85,7 +90,7 @@ class TwoFluidProblem:
             spaces[k] = fem.functionspace(domain, (family, degree, (gdim,)) if vector else (family, degree))
         self.fields = {k: fem.Function(spaces[k], name=k) for k in names}
         self.old = {k: fem.Function(spaces[k], name=k + "_old") for k in names}
-        self.dt = fem.Constant(domain, float(case.time.dt if case.time else 1.0))
+        self.dt = fem.Constant(domain, float(case.steady.dt if case.physics.steady else case.time.dt))
         md = {"quadrature_degree": QUADRATURE}
         self.dx = ufl.dx(domain=domain, metadata=md)
         self.ds = ufl.Measure("ds", domain=domain, subdomain_data=tagged.facet_tags, metadata=md)
@@ -142,17 +147,17 @@ class TwoFluidProblem:
             u_wall = np.array(spec.velocity, dtype=float)
             Vs = self.fields["u_s"].function_space
             if model.name == "no_slip":
-                self.bcs.append(fem.dirichletbc(u_wall, fem.locate_dofs_topological(Vs, gdim - 1, facets), Vs))
+                self.bcs.append(fem.dirichletbc(u_wall, fem.locate_dofs_topological(Vs, self.fdim, facets), Vs))
             else:
                 axis = _normal_axis(self.domain, facets)
                 if axis is None:
                     raise InputError(f"walls.{name}", name, "a straight wall along a coordinate axis (u_s.n = 0 "
                                                            "is imposed on that component)")
                 Vc = Vs.sub(axis)
-                self.bcs.append(fem.dirichletbc(0.0, fem.locate_dofs_topological(Vc, gdim - 1, facets), Vc))
+                self.bcs.append(fem.dirichletbc(0.0, fem.locate_dofs_topological(Vc, self.fdim, facets), Vc))
             if self.gas:
                 Vg = self.fields["u_g"].function_space
-                self.bcs.append(fem.dirichletbc(u_wall, fem.locate_dofs_topological(Vg, gdim - 1, facets), Vg))
+                self.bcs.append(fem.dirichletbc(u_wall, fem.locate_dofs_topological(Vg, self.fdim, facets), Vg))
             if model.natural:
                 slip = self.fields["u_s"] - ufl.as_vector(u_wall)
                 fl = model.fluxes(eq.slip2(slip), fc["eps_s"], self.cl.g0(fc["eps_s"]), self.cl.particles.rho_s,
@@ -175,12 +180,12 @@ class TwoFluidProblem:
                 value = np.zeros(gdim)
                 if k == "u_g":
                     value[gdim - 1] = case.inlet.superficial_velocity   # against gravity, eps_s = 0 inflow
-                self.bcs.append(fem.dirichletbc(value, fem.locate_dofs_topological(V, gdim - 1, facets), V))
+                self.bcs.append(fem.dirichletbc(value, fem.locate_dofs_topological(V, self.fdim, facets), V))
         if self.gas:
             facets = self.tm.facet_tags.find(self.tm.facet_tag(case.outlet.boundary, key="outlet.boundary"))
             Q = self.fields["p"].function_space
             self.bcs.append(fem.dirichletbc(fem.Constant(self.domain, float(case.outlet.pressure)),
-                                            fem.locate_dofs_topological(Q, gdim - 1, facets), Q))
+                                            fem.locate_dofs_topological(Q, self.fdim, facets), Q))
 
     # -- state ---------------------------------------------------------------------------------
     def initialise(self):
@@ -231,6 +236,19 @@ class TwoFluidProblem:
             raise
 
     # -- diagnostics ---------------------------------------------------------------------------
+    def steady_residual_norm(self):
+        """The l2 norm of the residual without its time derivatives (dt = inf) at the current
+        fields; Dirichlet rows count their misfit. A steady state has it at zero."""
+        from dolfinx.fem.petsc import assign
+
+        dt, self.dt.value = self.dt.value, math.inf
+        try:
+            assign(list(self.fields.values()), self.problem.x)
+            self.problem.solver.computeFunction(self.problem.x, self.problem.b)
+            return self.problem.b.norm()
+        finally:
+            self.dt.value = dt
+
     def solids_volume(self):
         return self.domain.comm.allreduce(fem.assemble_scalar(fem.form(self.fields["eps_s"] * ufl.dx(domain=self.domain))),
                                           op=MPI.SUM)

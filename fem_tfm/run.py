@@ -2,7 +2,11 @@
 
 Output folder: ``fields.xdmf`` (+ .h5, open by absolute path) time series, ``summary.json``
 (rewritten at every output step and at the end, also after a failure), ``case.toml`` (the
-resolved case), ``checkpoints/`` (atomic; a killed run resumes with ``--restart``).
+resolved case), ``checkpoints/`` (atomic; a killed run resumes with ``--restart``) and, on a line
+mesh (a gap, meshes/gap1d.py), ``profile.json``: every field across it at the end.
+
+A steady case (``physics.steady``) marches in pseudo-time (``[steady]``) until its steady residual
+has fallen by ``steady.tolerance``; ``t_reached`` is then the pseudo-time.
 """
 import os
 import time
@@ -11,9 +15,9 @@ from mpi4py import MPI
 
 from .case import case_to_toml, check_boundaries, load_case
 from .mesh import build_mesh
-from .output import FieldWriter, Summary, read_checkpoint, write_checkpoint
+from .output import FieldWriter, Summary, atomic_write_json, line_profile, read_checkpoint, write_checkpoint
 from .problem import TwoFluidProblem
-from .timestepping import TimeStepper
+from .timestepping import PseudoTime, TimeStepper
 
 UNITS = {"eps_s": "1", "u_s": "m/s", "theta_t": "m^2/s^2", "theta_r": "m^2/s^2", "u_g": "m/s", "p": "Pa"}
 OUTPUT_NAME = {"p_g": "p"}   # case output names -> problem field names
@@ -24,9 +28,7 @@ def _refuse_unimplemented(case):
     from .errors import InputError
     from .solvers import PRESETS
 
-    if case.physics.steady:
-        raise InputError("physics.steady", True, "false (steady solves are not implemented yet)")
-    if case.time.scheme != "bdf1":
+    if not case.physics.steady and case.time.scheme != "bdf1":
         raise InputError("time.scheme", case.time.scheme, "bdf1 (BDF2 is not implemented yet)")
     if case.solver.preset not in PRESETS:
         raise InputError("solver.preset", case.solver.preset, "one of " + ", ".join(PRESETS) + " (others not implemented yet)")
@@ -58,7 +60,9 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
     summary = Summary(comm, case=os.path.abspath(path), ranks=comm.size)
     summary.set(jit_time_s=time.perf_counter() - t0)   # forms are compiled on construction
     summary.set_dofs(problem.dofs())
-    t, step, dt = 0.0, 0, case.time.dt
+    steady = case.physics.steady
+    pseudo = PseudoTime.of_case(case) if steady else None
+    t, step, dt = 0.0, 0, (pseudo or case.time).dt
     if restart:
         _, t, step, extra = read_checkpoint(restart, tagged.mesh, problem.fields)
         problem.store()
@@ -72,8 +76,27 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
                          basename="fields" if not restart else f"fields_from_{step}")
     writer.write(t)
     state = {"step": step, "net_inflow": summary.values.get("solids_volume_net_inflow") or 0.0}
-    say(f"{case.source}: {problem.dofs()} dofs on {comm.size} rank(s), t = {t:g} -> "
-        f"{end_time or case.time.end_time:g} s, output in {folder}")
+    if steady:
+        end_time = pseudo.end_time
+        residual0 = problem.steady_residual_norm() if not restart else extra["residual0"]
+        say(f"{case.source}: {problem.dofs()} dofs on {comm.size} rank(s), steady state by pseudo-time "
+            f"stepping from dt = {dt:g} s, output in {folder}")
+    else:
+        residual0 = None
+        say(f"{case.source}: {problem.dofs()} dofs on {comm.size} rank(s), t = {t:g} -> "
+            f"{end_time or case.time.end_time:g} s, output in {folder}")
+
+    def steady_reached(t_new):
+        """None while marching; 'steady' once the residual has fallen by steady.tolerance."""
+        ratio = problem.steady_residual_norm() / residual0 if residual0 else 0.0
+        say(f"  steady residual {ratio:.3e} of the initial")
+        summary.set(steady_residual_ratio=ratio)
+        if ratio <= case.steady.tolerance:
+            return "steady"
+        if state["step"] >= case.steady.max_steps:
+            return (f"failed: not steady after steady.max_steps = {case.steady.max_steps} steps "
+                    f"(residual {ratio:.3g} of the initial)")
+        return None
 
     def on_accept(t_new, dt, its):
         state["step"] += 1
@@ -89,22 +112,29 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
         if state["step"] % chk == 0:
             with summary.timed("checkpoint"):
                 write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.fields, t_new,
-                                 state["step"], extra={"summary": summary.state(), "dt": stepper.next_dt})
+                                 state["step"], extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0})
 
     def on_reject(t_at, dt, why):
         summary.record_step(t_at, dt, False, reason=why)
 
-    stepper = TimeStepper(problem, log=say)
-    status, t = stepper.run(t, end_time, dt=dt, on_accept=on_accept, on_reject=on_reject)
+    stepper = TimeStepper(problem, cfg=pseudo, log=say)
+    status, t = stepper.run(t, end_time, dt=dt, on_accept=on_accept, on_reject=on_reject,
+                            stop=steady_reached if steady else None)
     if state["step"] % case.output.every_n_steps:
         writer.write(t)        # the final state, unless just written
     writer.close()
     write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.fields, t, state["step"],
-                     extra={"summary": summary.state(), "dt": stepper.next_dt})   # the end state, to continue later
+                     extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0})   # the end state, to continue later
+    if tagged.mesh.topology.dim == 1:
+        walls = [(name, tagged.facet_tags.find(tagged.facet_tag(name))) for name in (case.walls or {})]
+        profile = line_profile(problem.fields, walls)
+        if comm.rank == 0:
+            atomic_write_json(os.path.join(folder, "profile.json"), profile)
     summary.observe_fields(eps_s=problem.fields["eps_s"], theta_t=problem.fields["theta_t"])
     summary.set(solids_volume_final=problem.solids_volume(), solids_volume_net_inflow=state["net_inflow"],
                 solve_time_s=stepper.record.solve_time_s)
-    summary.finish("completed" if status == "completed" else "failed", None if status == "completed" else status)
+    done = status in ("completed", "steady")
+    summary.finish("completed" if done else "failed", None if done else status)
     summary.write(folder)
     say(f"{status}; {summary.steps} steps, {summary.rejected_steps} rejected; summary in {folder}/summary.json")
     return summary

@@ -64,11 +64,33 @@ def admissible(problem):
     return None
 
 
-class TimeStepper:
-    """Advance ``problem`` (a TwoFluidProblem) with the ``[time]`` settings of its case."""
+@dataclass(frozen=True)
+class PseudoTime:
+    """The ``[time]``-like settings of a pseudo-transient continuation (``[steady]``): no end
+    time, dt grows after every converged step."""
 
-    def __init__(self, problem, log=print):
-        self.problem, self.cfg, self.log = problem, problem.case.time, log
+    dt: float
+    dt_max: float
+    growth: float
+    dt_min: float = 0.0
+    cut: float = 0.5
+    adaptive: bool = True
+    end_time: float = math.inf
+    easy_iterations: int = 1000
+
+    @classmethod
+    def of_case(cls, case):
+        s = case.steady
+        return cls(dt=s.dt, dt_max=s.dt_max, growth=s.growth, dt_min=s.dt * 1e-3)
+
+
+class TimeStepper:
+    """Advance ``problem`` (a TwoFluidProblem) with the ``[time]`` settings of its case, or with
+    ``cfg`` (e.g. a PseudoTime)."""
+
+    def __init__(self, problem, cfg=None, log=print):
+        self.problem, self.cfg, self.log = problem, cfg or problem.case.time, log
+        self.easy = getattr(self.cfg, "easy_iterations", EASY_STEP)
         self.record = StepLog()
         self.next_dt = self.cfg.dt
 
@@ -76,9 +98,10 @@ class TimeStepper:
         self.record.changes.append([t, old, new, why])
         self.log(f"  t = {t:.6g} s: dt {old:.3g} -> {new:.3g} s ({why})")
 
-    def run(self, t=0.0, end_time=None, dt=None, on_accept=None, on_reject=None):
+    def run(self, t=0.0, end_time=None, dt=None, on_accept=None, on_reject=None, stop=None):
         """Step from t to end_time; returns (status, t reached). ``on_accept(t, dt, iterations)``
-        after each accepted step (output, checkpoints, progress), ``on_reject(t, dt, reason)``."""
+        after each accepted step (output, checkpoints, progress), ``on_reject(t, dt, reason)``;
+        ``stop(t)`` after each accepted step returns None to go on or the final status."""
         cfg, pb, rec = self.cfg, self.problem, self.record
         end = cfg.end_time if end_time is None else end_time
         dt = cfg.dt if dt is None else dt
@@ -106,13 +129,16 @@ class TimeStepper:
             rec.steps += 1
             rec.iterations.append(its)
             rec.dt_history.append([t, dt_try])
-            if cfg.adaptive and its <= EASY_STEP and dt < cfg.dt_max:
+            if cfg.adaptive and its <= self.easy and dt < cfg.dt_max:
                 new = min(dt * cfg.growth, cfg.dt_max)
                 self._change(t, dt, new, f"{its} Newton iterations")
                 dt = new
             self.next_dt = dt   # what a checkpoint written now must resume with
             if on_accept is not None:
                 on_accept(t, dt_try, its)
+            status = stop(t) if stop is not None else None
+            if status is not None:
+                return status, t
         return "completed", t
 
     def newton_statistics(self):

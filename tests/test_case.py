@@ -80,13 +80,14 @@ def test_fluidised_bed_commented_wall_alternatives_load():
         assert wall_model(case, "right_wall").name == model
 
 
-def test_shear_flow_loads_without_its_script():
-    case = load_case(SHEAR, check_files=False)
+def test_shear_flow_case_loads_with_its_mesh_script():
+    case = load_case(SHEAR)
     assert case.gas.enabled is False and case.outlet is None and case.inlet is None
     assert case.physics.steady is True and case.time.dt is None
     assert case.closures.kinetic_theory == "rough" and case.particles.beta_p == 0.33
     assert case.walls.top.velocity == (1.0, 0.0) and case.walls.bottom.velocity == (-1.0, 0.0)
-    assert dict(case.mesh.parameters) == {"width": 0.1, "gap": 0.02, "cell_size": 0.0005}
+    assert dict(case.mesh.parameters) == {"gap": 0.02, "cells": 400, "grading": 8.0}
+    assert case.steady.dt == 1e-4 and case.steady.dt_max == 1e4 and case.steady.tolerance == 1e-10
     assert case.output.fields == ("eps_s", "u_s", "theta_t", "theta_r")  # no gas fields
     assert not particle_properties(case).smooth
     assert wall_model(case, "top").p.q == case.particles.q
@@ -296,3 +297,14 @@ def test_cli_check_validates_before_running():
     bad = subprocess.run([sys.executable, "-m", "fem_tfm", "check", "cases/fluidised_bed.toml", "--set",
                           "particles.e_p=1.5"], capture_output=True, text=True, cwd=ROOT)
     assert bad.returncode == 2 and "invalid particles.e_p = 1.5" in bad.stderr
+
+
+def test_a_steady_case_needs_its_pseudo_time_table(tmp_path):
+    text = open(SHEAR).read()
+    start = text.index("[steady]")
+    path = tmp_path / "no_steady.toml"
+    path.write_text(text[:start] + text[text.index("[solver]"):])
+    with pytest.raises(InputError, match=r"steady"):
+        load_case(str(path), check_files=False)
+    with pytest.raises(InputError, match=r"invalid steady.tolerance = 2"):
+        load_case(SHEAR, ["steady.tolerance=2"])

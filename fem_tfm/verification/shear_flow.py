@@ -729,8 +729,8 @@ def shear_flow_from_case(case, mean_eps_s=None, **kw):
     """Solve the reference for a loaded case (``fem_tfm.case.load_case(path, check_files=False)``):
     gap from mesh.parameters.gap, walls [walls.bottom] at y = 0 and [walls.top] at y = gap with
     opposite x-velocities (a common offset is added back to u_s), particles and closures from the case.
-    mean_eps_s: the conserved mean solids fraction; the case has no such key yet, so it defaults to
-    initial.eps_s (a uniform initial state carries exactly that mass)."""
+    mean_eps_s: the conserved mean solids fraction; by default initial.eps_s (a uniform initial
+    state carries exactly that mass, and the FEM's pseudo-time stepping conserves it)."""
     from ..closures.radial_distribution import get_radial_distribution
     from ..walls.models import get_model
     from ..walls.parameters import WallParameters
