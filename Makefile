@@ -30,3 +30,8 @@ report: venv
 
 clean:
 	rm -rf $(VENV) .cache results
+
+# make peer [PEER_ARGS="--end-time 0.05 --ranks 2"]: cost against OpenFOAM (benchmarks/README.md)
+.PHONY: peer
+peer: venv
+	$(PY) benchmarks/peer_openfoam.py $(PEER_ARGS)
