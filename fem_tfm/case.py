@@ -387,6 +387,12 @@ SCHEMA = (
         Key("max_steps", "integer", 400, "", "pseudo-time steps before the run stops as not steady",
             lo=1),
     ), optional=True, required_if=("physics.steady", True)),
+    Section("discretisation", "Choices of the discretisation that do not change the equations "
+            "(docs/numerics.md).", (
+        Key("granular_temperature", "choice", "log", doc="Newton's unknown for Theta_t, Theta_r: "
+            "log (s = ln Theta in P1, Theta = exp(s) stays positive) or theta (Theta in P1)",
+            choices=("log", "theta")),
+    )),
     Section("solver", "Nonlinear (PETSc SNES) and linear solver. PETSc options are layered: the "
             "preset's, then the `snes_*` keys given here, then `[solver.petsc]`.", (
         Key("preset", "choice", "direct_mumps", doc="named PETSc option set",

@@ -1,7 +1,10 @@
 """Problem assembly: what a case switches on, as one blocked nonlinear problem per time step.
 
 Fields (docs/numerics.md): eps_s DG0 (upwind, conservative), u_s P2, Theta_t P1, Theta_r P1 for rough
-spheres, and with gas u_g P2, p P1. The residual is implicit Euler in time over the steady
+spheres, and with gas u_g P2, p P1. With ``discretisation.granular_temperature = "log"`` Newton's
+unknown for a temperature is s = ln Theta in P1 (Theta = exp(s) > 0 by construction; the equations
+are unchanged, tested with the same P1 functions); ``fields`` always holds the physical Theta.
+The residual is BDF1 (implicit Euler) or variable-step BDF2 in time over the steady
 interior terms of fem_tfm.equations, the wall terms of each ``[walls.NAME]`` (forms.walls; no
 terms for no-slip and free-slip walls), the inflow/outflow conditions and, for the near-empty
 freeboard, the regularisation the prototype needed (numerics-lessons.md): coefficients evaluated at
@@ -88,30 +91,47 @@ class TwoFluidProblem:
         for k in names:
             family, degree, vector = ELEMENTS[k]
             spaces[k] = fem.functionspace(domain, (family, degree, (gdim,)) if vector else (family, degree))
-        self.fields = {k: fem.Function(spaces[k], name=k) for k in names}
-        self.old = {k: fem.Function(spaces[k], name=k + "_old") for k in names}
+        log = case.discretisation.granular_temperature == "log"
+        #: Newton's unknown of each physical field: its name (log_theta_t: ln Theta_t)
+        self.unknown_of = {k: ("log_" + k if log and k.startswith("theta") else k) for k in names}
+        self.unknowns = {u: fem.Function(spaces[k], name=u) for k, u in self.unknown_of.items()}
+        self.fields = {k: (self.unknowns[u] if u == k else fem.Function(spaces[k], name=k))
+                       for k, u in self.unknown_of.items()}
+        # the last two accepted states, and dt of the last accepted step (BDF2)
+        self.previous = [{u: fem.Function(fn.function_space, name=u + f"_{i}") for u, fn in self.unknowns.items()}
+                         for i in (1, 2)]
+        self.dt_previous = None
+        self.bdf2 = not case.physics.steady and case.time.scheme == "bdf2"
         self.dt = fem.Constant(domain, float(case.steady.dt if case.physics.steady else case.time.dt))
+        # d/dt ~ (u - c1 u^n + c2 u^(n-1)) / dt, dt = the step over a0 (BDF1: c1 = 1, c2 = 0)
+        self.c1, self.c2 = fem.Constant(domain, 1.0), fem.Constant(domain, 0.0)
         md = {"quadrature_degree": QUADRATURE}
         self.dx = ufl.dx(domain=domain, metadata=md)
         self.ds = ufl.Measure("ds", domain=domain, subdomain_data=tagged.facet_tags, metadata=md)
         self.dS = ufl.dS(domain=domain, metadata=md)
         self.n = ufl.FacetNormal(domain)
-        tests = dict(zip(names, ufl.TestFunctions(ufl.MixedFunctionSpace(*spaces.values()))))
+        tests = dict(zip(names, ufl.TestFunctions(ufl.MixedFunctionSpace(*spaces.values()))))  # by physical name
         self.bcs = []                         # filled by _residual (walls) and _inlet_outlet_conditions
         self.residual = self._residual(tests)
         self._inlet_outlet_conditions()
         un = ufl.dot(self.fields["u_s"], self.n)
         self._outflow_form = fem.form(ufl.conditional(ufl.gt(un, 0.0), self.fields["eps_s"] * un, 0.0) * self.ds)
-        self.problem = blocked_problem(self.residual, list(self.fields.values()), self.bcs,
+        self.problem = blocked_problem(self.residual, list(self.unknowns.values()), self.bcs,
                                        options=petsc_options, name="tfm")
         self.initialise()
 
     # -- residual -----------------------------------------------------------------------------
+    def _physical(self, unknowns):
+        """The physical fields as UFL expressions of a set of unknowns (Theta = exp(s))."""
+        return {k: (ufl.exp(unknowns[u]) if u != k else unknowns[u]) for k, u in self.unknown_of.items()}
+
     def _coefficient_state(self, f):
         return {**f, "eps_s": ufl.max_value(f["eps_s"], EPS_COEFFICIENT_FLOOR)}
 
     def _residual(self, v):
-        f, old, dx, dt, cl = self.fields, self.old, self.dx, self.dt, self.cl
+        f, dx, dt, cl = self._physical(self.unknowns), self.dx, self.dt, self.cl
+        p1, p2 = (self._physical(p) for p in self.previous)
+        old = {k: self.c1 * p1[k] - self.c2 * p2[k] for k in f}   # BDF: the "old" state of a one-step form
         fc = self._coefficient_state(f)
         rho_s = cl.particles.rho_s
         eps_rho = fc["eps_s"] * rho_s
@@ -159,7 +179,7 @@ class TwoFluidProblem:
                 Vg = self.fields["u_g"].function_space
                 self.bcs.append(fem.dirichletbc(u_wall, fem.locate_dofs_topological(Vg, self.fdim, facets), Vg))
             if model.natural:
-                slip = self.fields["u_s"] - ufl.as_vector(u_wall)
+                slip = fc["u_s"] - ufl.as_vector(u_wall)
                 fl = model.fluxes(eq.slip2(slip), fc["eps_s"], self.cl.g0(fc["eps_s"]), self.cl.particles.rho_s,
                                   fc["theta_t"], fc.get("theta_r"))
                 ds = self.ds(tag)
@@ -215,25 +235,63 @@ class TwoFluidProblem:
                                + case.particles.rho_s * g * eps_bed * np.clip(height - x[gdim - 1], 0, None))
         for k in f:
             f[k].x.scatter_forward()
+        for k, u in self.unknown_of.items():
+            if u != k:
+                self.unknowns[u].x.array[:] = np.log(f[k].x.array)
+        self.dt_previous = None
         self.store()
 
-    def store(self):
-        for k, fn in self.fields.items():
-            self.old[k].x.array[:] = fn.x.array
+    def _update_fields(self):
+        """The physical Theta of a log unknown (exp of the nodal values: P1 interpolation)."""
+        with np.errstate(over="ignore"):
+            for k, u in self.unknown_of.items():
+                if u != k:
+                    self.fields[k].x.array[:] = np.exp(self.unknowns[u].x.array)
+
+    def store(self, dt=None):
+        """Accept the current state (after a step of size dt; None: a new initial state)."""
+        latest, older = self.previous
+        for u, fn in self.unknowns.items():
+            older[u].x.array[:] = latest[u].x.array
+            latest[u].x.array[:] = fn.x.array
+        self.dt_previous = dt
+        self._update_fields()
 
     def restore(self):
-        for k, fn in self.fields.items():
-            fn.x.array[:] = self.old[k].x.array
+        """Back to the last accepted state."""
+        for u, fn in self.unknowns.items():
+            fn.x.array[:] = self.previous[0][u].x.array
+        self._update_fields()
+
+    def checkpoint_functions(self):
+        """What a checkpoint holds: the unknowns and, for BDF2, the state before them (with
+        ``dt_previous`` in its extra data)."""
+        return {**self.unknowns, **({u + "_previous": fn for u, fn in self.previous[1].items()} if self.bdf2 else {})}
+
+    def resume(self, dt_previous):
+        """Accept the unknowns (and previous state) just read from a checkpoint."""
+        for u, fn in self.unknowns.items():
+            self.previous[0][u].x.array[:] = fn.x.array
+        self.dt_previous = dt_previous
+        self._update_fields()
 
     def step(self, dt):
-        """One implicit Euler step of size dt from the stored state; returns (iterations, history).
-        Raises SolveError when Newton fails (the fields are then restored)."""
-        self.dt.value = dt
+        """One step of size dt from the stored state (BDF2 once a previous step exists, else BDF1);
+        returns (iterations, history). Raises SolveError when Newton fails (the fields are then
+        restored)."""
+        if self.bdf2 and self.dt_previous:
+            w = dt / self.dt_previous
+            a0 = (1 + 2 * w) / (1 + w)
+            self.dt.value, self.c1.value, self.c2.value = dt / a0, (1 + w) / a0, w * w / (1 + w) / a0
+        else:
+            self.dt.value, self.c1.value, self.c2.value = dt, 1.0, 0.0
         try:
-            return solve(self.problem)
+            result = solve(self.problem)
         except Exception:
             self.restore()
             raise
+        self._update_fields()
+        return result
 
     # -- diagnostics ---------------------------------------------------------------------------
     def steady_residual_norm(self):
@@ -243,7 +301,7 @@ class TwoFluidProblem:
 
         dt, self.dt.value = self.dt.value, math.inf
         try:
-            assign(list(self.fields.values()), self.problem.x)
+            assign(list(self.unknowns.values()), self.problem.x)
             self.problem.solver.computeFunction(self.problem.x, self.problem.b)
             return self.problem.b.norm()
         finally:
@@ -270,4 +328,4 @@ class TwoFluidProblem:
 
     def dofs(self):
         return sum(fn.function_space.dofmap.index_map.size_global * fn.function_space.dofmap.index_map_bs
-                   for fn in self.fields.values())
+                   for fn in self.unknowns.values())

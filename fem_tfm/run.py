@@ -28,8 +28,6 @@ def _refuse_unimplemented(case):
     from .errors import InputError
     from .solvers import PRESETS
 
-    if not case.physics.steady and case.time.scheme != "bdf1":
-        raise InputError("time.scheme", case.time.scheme, "bdf1 (BDF2 is not implemented yet)")
     if case.solver.preset not in PRESETS:
         raise InputError("solver.preset", case.solver.preset, "one of " + ", ".join(PRESETS) + " (others not implemented yet)")
 
@@ -64,8 +62,8 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
     pseudo = PseudoTime.of_case(case) if steady else None
     t, step, dt = 0.0, 0, (pseudo or case.time).dt
     if restart:
-        _, t, step, extra = read_checkpoint(restart, tagged.mesh, problem.fields)
-        problem.store()
+        _, t, step, extra = read_checkpoint(restart, tagged.mesh, problem.checkpoint_functions())
+        problem.resume(extra.get("dt_previous"))
         summary.restore(extra["summary"])
         dt = extra.get("dt", dt)
         say(f"restarted from {restart} at t = {t:.6g} s (step {step}, dt = {dt:.3g} s)")
@@ -111,8 +109,9 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
             say(f"t = {t_new:.6g} s  dt = {dt:.3g} s  step {state['step']}  Newton {its}")
         if state["step"] % chk == 0:
             with summary.timed("checkpoint"):
-                write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.fields, t_new,
-                                 state["step"], extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0})
+                write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.checkpoint_functions(), t_new,
+                                 state["step"], extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0,
+                                        "dt_previous": problem.dt_previous})
 
     def on_reject(t_at, dt, why):
         summary.record_step(t_at, dt, False, reason=why)
@@ -120,11 +119,12 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
     stepper = TimeStepper(problem, cfg=pseudo, log=say)
     status, t = stepper.run(t, end_time, dt=dt, on_accept=on_accept, on_reject=on_reject,
                             stop=steady_reached if steady else None)
-    if state["step"] % case.output.every_n_steps:
+    if t > writer.times[-1]:
         writer.write(t)        # the final state, unless just written
     writer.close()
-    write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.fields, t, state["step"],
-                     extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0})   # the end state, to continue later
+    write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.checkpoint_functions(), t, state["step"],
+                     extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0,
+                                        "dt_previous": problem.dt_previous})   # the end state, to continue later
     if tagged.mesh.topology.dim == 1:
         walls = [(name, tagged.facet_tags.find(tagged.facet_tag(name))) for name in (case.walls or {})]
         profile = line_profile(problem.fields, walls)

@@ -2,6 +2,7 @@
 import itertools
 
 from dolfinx.fem.petsc import NonlinearProblem
+from petsc4py import PETSc
 
 #: Newton with a backtracking line search and a direct MUMPS solve (the default preset).
 DIRECT_MUMPS = {
@@ -60,7 +61,11 @@ def solve(problem):
     history = []
     problem.solver.cancelMonitor()   # setMonitor adds one: without this they pile up, one per solve
     problem.solver.setMonitor(lambda snes, it, norm: history.append(float(norm)))
-    problem.solve()
+    try:
+        problem.solve()
+    except PETSc.Error as err:   # e.g. MUMPS on a matrix with inf/NaN: a failed step, not a crash
+        raise SolveError(f"linear solver error (PETSc error {err.ierr}) after {len(history) - 1} "
+                         f"Newton iterations; residuals {history}") from err
     reason = problem.solver.getConvergedReason()
     if reason <= 0:
         raise SolveError(f"SNES diverged (reason {reason}) after {len(history) - 1} iterations; "

@@ -124,7 +124,7 @@ class TimeStepper:
                 dt = dt_try * cfg.cut
                 self._change(t, dt_try, dt, f"rejected: {why}")
                 continue
-            pb.store()
+            pb.store(dt_try)
             t += dt_try
             rec.steps += 1
             rec.iterations.append(its)

@@ -87,7 +87,7 @@ def test_shear_flow_case_loads_with_its_mesh_script():
     assert case.closures.kinetic_theory == "rough" and case.particles.beta_p == 0.33
     assert case.walls.top.velocity == (1.0, 0.0) and case.walls.bottom.velocity == (-1.0, 0.0)
     assert dict(case.mesh.parameters) == {"gap": 0.02, "cells": 400, "grading": 8.0}
-    assert case.steady.dt == 1e-4 and case.steady.dt_max == 1e4 and case.steady.tolerance == 1e-10
+    assert case.steady.dt == 1e-5 and case.steady.dt_max == pytest.approx(1e3) and case.steady.tolerance == 1e-10
     assert case.output.fields == ("eps_s", "u_s", "theta_t", "theta_r")  # no gas fields
     assert not particle_properties(case).smooth
     assert wall_model(case, "top").p.q == case.particles.q

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE = os.path.join(ROOT, "tests", "cases", "closed_box.toml")
@@ -42,15 +43,17 @@ def test_run_writes_paraview_series_and_summary(tmp_path):
     assert xdmf.count('<Time Value="') >= 6 and "eps_s" in xdmf and (out / "fields.h5").exists()
 
 
-def test_killed_run_resumes_and_ends_where_an_uninterrupted_run_ends(tmp_path):
+@pytest.mark.parametrize("scheme", ["bdf1", "bdf2"])
+def test_killed_run_resumes_and_ends_where_an_uninterrupted_run_ends(tmp_path, scheme):
     """Restart from an intermediate checkpoint (as a killed run would) with dt growing (dt_max > dt),
-    so the checkpoint must also carry the step size."""
+    so the checkpoint must also carry the step size (and for BDF2 the state before and its step)."""
     from fem_tfm.output import list_checkpoints
 
     full, resumed = tmp_path / "full", tmp_path / "resumed"
-    grow = ("--set", "time.dt_max=4e-3", "--set", "output.checkpoint_every=2")
+    grow = ("--set", "time.dt_max=4e-3", "--set", "output.checkpoint_every=4", "--set", f"time.scheme={scheme}")
     _run("--output", str(full), *grow)
     older = list_checkpoints(str(full / "checkpoints"))[-2]        # the one before the end state
+    assert int(older.rsplit("_", 1)[1]) < json.loads((full / "summary.json").read_text())["steps"]
     _run("--output", str(resumed), "--restart", str(older), *grow)
     t_full, step_full, a = _final_fields(full)
     t_res, step_res, b = _final_fields(resumed)

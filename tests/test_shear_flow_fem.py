@@ -31,6 +31,7 @@ VARIANTS = {
     ("rough", "johnson_jackson"): JJ,
     ("smooth", "yang2017"): ["closures.kinetic_theory=smooth"],
     ("smooth", "johnson_jackson"): ["closures.kinetic_theory=smooth"] + JJ,
+    ("rough", "yang2017", "theta"): ["discretisation.granular_temperature=theta"],   # Theta itself the unknown
 }
 FIELDS = {"eps_s": "eps_s", "u_s_x": "u_s", "theta_t": "theta_t", "theta_r": "theta_r"}
 _runs = {}
