@@ -1,6 +1,7 @@
 # fem-tfm: set-up and the two entry points (see README).
-#   make demo   - the default job (wall-theory figures until the solver lands)
+#   make demo   - the default job: the steady shear flow (profile.json, ParaView files) and the wall figures
 #   make test   - the whole test suite, serial and 2-rank MPI
+#   make peers  - install the benchmarks' peer and client programs (OpenFOAM, ParaView) from Debian
 VENV    := .venv
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
@@ -8,7 +9,7 @@ OUT     ?= results/demo
 export XDG_CACHE_HOME ?= $(CURDIR)/.cache
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: venv demo test report clean
+.PHONY: venv demo test report peers clean
 
 venv: $(STAMP)
 
@@ -19,8 +20,9 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 demo: venv
-	$(VENV)/bin/fem-tfm walls figures --out $(OUT)
-	@echo "figures written to $(OUT)/"
+	$(VENV)/bin/fem-tfm run cases/shear_flow.toml --output $(OUT)/shear_flow
+	$(VENV)/bin/fem-tfm walls figures --out $(OUT)/walls
+	@echo "results in $(OUT)/: shear_flow/ (fields.xdmf for ParaView, profile.json, summary.json), walls/ (figures)"
 
 test: venv
 	$(PY) -m pytest -q tests
@@ -31,7 +33,10 @@ report: venv
 clean:
 	rm -rf $(VENV) .cache results
 
+peers:
+	tools/install-peers
+
 # make peer [PEER_ARGS="--end-time 0.05 --ranks 2"]: cost against OpenFOAM (benchmarks/README.md)
 .PHONY: peer
-peer: venv
+peer: venv peers
 	$(PY) benchmarks/peer_openfoam.py $(PEER_ARGS)

@@ -84,3 +84,12 @@ def build_mesh(script=None, parameters=None, msh_file=None, comm=MPI.COMM_WORLD,
             gmsh.finalize()
     groups = {name: (g.dim, g.tag) for name, g in data.physical_groups.items()}
     return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, groups)
+
+
+def case_mesh(case, comm=MPI.COMM_WORLD):
+    """The TaggedMesh of a loaded case (``[mesh]``), in the dimension of its gravity vector: 2 for
+    a plane (or a line across a gap, meshes/gap1d.py) and 3 for a volume."""
+    m, gdim = case.mesh, len(case.physics.gravity)
+    if m.script:
+        return build_mesh(m.script, dict(m.parameters or {}), comm=comm, gdim=gdim)
+    return build_mesh(msh_file=m.file, comm=comm, gdim=gdim)

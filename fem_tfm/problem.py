@@ -61,7 +61,10 @@ def _normal_axis(domain, facets):
     """The coordinate axis normal to a straight, axis-aligned boundary (strong u.n = 0 needs one).
     The ends of a line mesh (meshes/gap1d.py) are normal to the line's own axis."""
     fdim = domain.topology.dim - 1
-    x = domain.geometry.x if fdim == 0 else mesh.compute_midpoints(domain, fdim, facets)
+    if fdim == 0:
+        x = domain.geometry.x
+    else:   # the facets' nodes (midpoints of a single row of facets would look flat in two axes)
+        x = domain.geometry.x[mesh.entities_to_geometry(domain, fdim, facets).reshape(-1)]
     lo = x.min(axis=0) if len(x) else np.full(3, np.inf)
     hi = x.max(axis=0) if len(x) else np.full(3, -np.inf)
     domain.comm.Allreduce(MPI.IN_PLACE, lo, op=MPI.MIN)
@@ -116,8 +119,12 @@ class TwoFluidProblem:
         self._inlet_outlet_conditions()
         un = ufl.dot(self.fields["u_s"], self.n)
         self._outflow_form = fem.form(ufl.conditional(ufl.gt(un, 0.0), self.fields["eps_s"] * un, 0.0) * self.ds)
+        groups = {"eps_s": ("eps_s",), "u_s": ("u_s",), "energy": ("theta_t", "theta_r"), "gas": ("u_g", "p")}
+        order = list(self.unknown_of)
+        splits = [(g, [order.index(k) for k in ks if k in order]) for g, ks in groups.items()]
         self.problem = blocked_problem(self.residual, list(self.unknowns.values()), self.bcs,
-                                       options=petsc_options, name="tfm")
+                                       options=petsc_options, name="tfm", preset=case.solver.preset,
+                                       splits=[sp for sp in splits if sp[1]])
         self.initialise()
 
     # -- residual -----------------------------------------------------------------------------

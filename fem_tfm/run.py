@@ -14,7 +14,7 @@ import time
 from mpi4py import MPI
 
 from .case import case_to_toml, check_boundaries, load_case
-from .mesh import build_mesh
+from .mesh import case_mesh
 from .output import FieldWriter, Summary, atomic_write_json, line_profile, read_checkpoint, write_checkpoint
 from .problem import TwoFluidProblem
 from .timestepping import PseudoTime, TimeStepper
@@ -23,17 +23,9 @@ UNITS = {"eps_s": "1", "u_s": "m/s", "theta_t": "m^2/s^2", "theta_r": "m^2/s^2",
 OUTPUT_NAME = {"p_g": "p"}   # case output names -> problem field names
 
 
-def _refuse_unimplemented(case):
-    """Case values the schema accepts but this solver does not do yet: an error, not silence."""
-    from .errors import InputError
-    from .solvers import PRESETS
-
-    if case.solver.preset not in PRESETS:
-        raise InputError("solver.preset", case.solver.preset, "one of " + ", ".join(PRESETS) + " (others not implemented yet)")
-
-
 def solver_options(case):
-    """PETSc options: the preset's, then solver.snes_*, then [solver.petsc]."""
+    """PETSc options over the preset's (solver.preset, applied by the problem): solver.snes_*,
+    then [solver.petsc]."""
     s = case.solver
     opts = {k: s[k] for k in ("snes_rtol", "snes_atol", "snes_max_it") if s.get(k) is not None}
     return {**opts, **dict(s.petsc or {})}
@@ -44,14 +36,12 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
     comm = MPI.COMM_WORLD
     say = log if comm.rank == 0 else (lambda *a: None)
     case = load_case(path, overrides)
-    _refuse_unimplemented(case)
     folder = os.path.abspath(output or case.output.folder)
     os.makedirs(folder, exist_ok=True)
     if comm.rank == 0:
         with open(os.path.join(folder, "case.toml"), "w") as fh:
             fh.write(case_to_toml(case))
-    m = case.mesh
-    tagged = build_mesh(m.script, dict(m.parameters or {})) if m.script else build_mesh(msh_file=m.file)
+    tagged = case_mesh(case)
     check_boundaries(case, tagged.groups)
     t0 = time.perf_counter()
     problem = TwoFluidProblem(case, tagged, petsc_options=solver_options(case))
@@ -96,7 +86,7 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
                     f"(residual {ratio:.3g} of the initial)")
         return None
 
-    def on_accept(t_new, dt, its):
+    def on_accept(t_new, dt, its, residuals):
         state["step"] += 1
         state["net_inflow"] -= problem.solids_outflow_rate() * dt
         summary.record_step(t_new, dt, True, its)
@@ -106,7 +96,8 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
                 writer.write(t_new)
                 summary.observe_fields(eps_s=problem.fields["eps_s"], theta_t=problem.fields["theta_t"])
                 summary.write(folder)
-            say(f"t = {t_new:.6g} s  dt = {dt:.3g} s  step {state['step']}  Newton {its}")
+            say(f"t = {t_new:.6g} s  dt = {dt:.3g} s  step {state['step']}  Newton {its}  "
+                f"residual {residuals[0]:.2e} -> {residuals[-1]:.2e}")
         if state["step"] % chk == 0:
             with summary.timed("checkpoint"):
                 write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.checkpoint_functions(), t_new,

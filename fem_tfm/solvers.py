@@ -9,7 +9,20 @@ DIRECT_MUMPS = {
     "snes_type": "newtonls", "snes_linesearch_type": "bt", "snes_rtol": 1e-10, "snes_atol": 1e-12,
     "snes_max_it": 30, "ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps",
 }
-PRESETS = {"direct_mumps": DIRECT_MUMPS}   # fieldsplit / GAMG presets: not implemented yet
+_NEWTON = {k: v for k, v in DIRECT_MUMPS.items() if k.startswith("snes_")}
+#: Newton-Krylov: GMRES preconditioned by algebraic multigrid on the whole system. For systems
+#: without a saddle point (dry granular flows: no gas pressure); memory grows linearly.
+GAMG = {**_NEWTON, "ksp_type": "gmres", "ksp_gmres_restart": 200, "ksp_rtol": 1e-9, "ksp_max_it": 1000,
+        "pc_type": "gamg", "pc_gamg_agg_nsmooths": 1, "mg_levels_ksp_type": "richardson",
+        "mg_levels_pc_type": "sor"}
+#: Newton-Krylov: FGMRES preconditioned by a multiplicative (block Gauss-Seidel) field split, one
+#: LU (MUMPS) per split (the splits are the problem's: eps_s, u_s, the temperatures, the gas
+#: velocity with its pressure), i.e. several small factorisations instead of one large one.
+FIELDSPLIT = {**_NEWTON, "ksp_type": "fgmres", "ksp_gmres_restart": 200, "ksp_rtol": 1e-9, "ksp_max_it": 1000,
+              "pc_type": "fieldsplit", "pc_fieldsplit_type": "multiplicative",
+              "fieldsplit_ksp_type": "preonly", "fieldsplit_pc_type": "lu",
+              "fieldsplit_pc_factor_mat_solver_type": "mumps"}
+PRESETS = {"direct_mumps": DIRECT_MUMPS, "gamg": GAMG, "fieldsplit": FIELDSPLIT}
 _prefixes = itertools.count()
 
 
@@ -17,18 +30,38 @@ class SolveError(RuntimeError):
     """SNES did not converge; the message gives the reason code and the residual history."""
 
 
-def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm"):
+def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", preset="direct_mumps", splits=None):
     """A NonlinearProblem over separate spaces (``ufl.MixedFunctionSpace`` + ``extract_blocks``:
-    3x fewer nonzeros than a mixed element, dolfinx-0.11 notes §b), one options prefix per problem."""
+    3x fewer nonzeros than a mixed element, dolfinx-0.11 notes §b), one options prefix per problem.
+    PETSc options: the ``preset``'s (PRESETS), then ``options``. ``splits``: [(name, [field
+    indices])] for a fieldsplit preconditioner (default: one split per field)."""
     import ufl
 
     prefix = f"{name}_{next(_prefixes)}_"  # identical on all ranks: creation order is collective
-    opts = {**DIRECT_MUMPS, **(options or {})}
+    opts = {**PRESETS[preset], **(options or {})}
     if len(fields) == 1:
         return NonlinearProblem(residual, fields[0], bcs=list(bcs), petsc_options_prefix=prefix, petsc_options=opts)
     F = ufl.extract_blocks(residual)
-    return NonlinearProblem(F, fields, bcs=list(bcs), kind="mpi", J=_jacobian_blocks(F, fields),
-                            petsc_options_prefix=prefix, petsc_options=opts)
+    problem = NonlinearProblem(F, fields, bcs=list(bcs), kind="mpi", J=_jacobian_blocks(F, fields),
+                               petsc_options_prefix=prefix, petsc_options=opts)
+    if opts.get("pc_type") == "fieldsplit":
+        _set_field_splits(problem, fields, splits or [(f.name, [i]) for i, f in enumerate(fields)])
+    return problem
+
+
+def _set_field_splits(problem, fields, splits):
+    """Name the fieldsplit blocks by global index sets of the blocked ("mpi") layout: on each rank
+    the owned dofs of field 0, then of field 1, ..., starting at the rank's ownership range."""
+    import numpy as np
+
+    sizes = [f.function_space.dofmap.index_map.size_local * f.function_space.dofmap.index_map_bs for f in fields]
+    start = problem.A.getOwnershipRange()[0]
+    offsets = start + np.concatenate([[0], np.cumsum(sizes)])
+    comm = problem.A.getComm()
+    pc = problem.solver.getKSP().getPC()
+    for name, members in splits:
+        idx = np.concatenate([np.arange(offsets[i], offsets[i + 1], dtype=PETSc.IntType) for i in members])
+        pc.setFieldSplitIS((name, PETSc.IS().createGeneral(idx, comm=comm)))
 
 
 def _jacobian_blocks(F, fields):
@@ -64,6 +97,7 @@ def solve(problem):
     try:
         problem.solve()
     except PETSc.Error as err:   # e.g. MUMPS on a matrix with inf/NaN: a failed step, not a crash
+        problem.solver.getKSP().reset()   # else the failed factorisation poisons every later solve
         raise SolveError(f"linear solver error (PETSc error {err.ierr}) after {len(history) - 1} "
                          f"Newton iterations; residuals {history}") from err
     reason = problem.solver.getConvergedReason()

@@ -99,8 +99,8 @@ class TimeStepper:
         self.log(f"  t = {t:.6g} s: dt {old:.3g} -> {new:.3g} s ({why})")
 
     def run(self, t=0.0, end_time=None, dt=None, on_accept=None, on_reject=None, stop=None):
-        """Step from t to end_time; returns (status, t reached). ``on_accept(t, dt, iterations)``
-        after each accepted step (output, checkpoints, progress), ``on_reject(t, dt, reason)``;
+        """Step from t to end_time; returns (status, t reached). ``on_accept(t, dt, iterations,
+        residuals)`` after each accepted step (output, checkpoints, progress), ``on_reject(t, dt, reason)``;
         ``stop(t)`` after each accepted step returns None to go on or the final status."""
         cfg, pb, rec = self.cfg, self.problem, self.record
         end = cfg.end_time if end_time is None else end_time
@@ -109,7 +109,7 @@ class TimeStepper:
             dt_try = min(dt, end - t)
             t0 = time.perf_counter()
             try:
-                its, _ = pb.step(dt_try)
+                its, residuals = pb.step(dt_try)
                 why = admissible(pb)
             except SolveError as err:
                 its, why = None, str(err).split(";")[0]
@@ -135,7 +135,7 @@ class TimeStepper:
                 dt = new
             self.next_dt = dt   # what a checkpoint written now must resume with
             if on_accept is not None:
-                on_accept(t, dt_try, its)
+                on_accept(t, dt_try, its, residuals)
             status = stop(t) if stop is not None else None
             if status is not None:
                 return status, t

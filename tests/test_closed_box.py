@@ -5,6 +5,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 SCRIPT = os.path.join(os.path.dirname(__file__), "mpi", "closed_box_run.py")
 MPIRUN = os.path.join(os.path.dirname(sys.executable), "mpirun")
 
@@ -27,3 +29,40 @@ def test_closed_box_conserves_and_matches_on_two_ranks(tmp_path):
         assert d["bounds"]["eps_s"][0] >= 0.0 and d["bounds"]["theta_t"][0] > 0.0
     for k, v in one["norms"].items():
         assert abs(v - two["norms"][k]) <= 1e-8 * max(abs(v), 1e-300), k
+
+
+def _run_with(tmp_path, ranks, *overrides):
+    out = tmp_path / f"box-{ranks}-{len(overrides)}.json"
+    cmd = [sys.executable, SCRIPT, str(out), *overrides]
+    if ranks > 1:
+        cmd = [MPIRUN, "-n", str(ranks), *cmd]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("preset,ranks", [("gamg", 1), ("fieldsplit", 1), ("fieldsplit", 2)])
+def test_iterative_presets_reach_the_direct_solution(tmp_path, preset, ranks):
+    """Newton-Krylov with GAMG or with a field split (its index sets built per rank) ends where
+    Newton with MUMPS ends (the same steps: dt is fixed in this case)."""
+    direct = _run_with(tmp_path, 1)
+    it = _run_with(tmp_path, ranks, f"solver.preset={preset}")
+    assert it["status"] == "completed" and it["steps"] == direct["steps"]
+    assert direct["linear_solver"] == ["preonly", "lu"]
+    assert it["linear_solver"] == {"gamg": ["gmres", "gamg"], "fieldsplit": ["fgmres", "fieldsplit"]}[preset]
+    for k, v in direct["norms"].items():
+        assert abs(it["norms"][k] - v) <= 1e-7 * max(abs(v), 1e-300), k
+
+
+def test_closed_box_in_3d_conserves_and_matches_on_two_ranks(tmp_path):
+    """The same physics on hexahedra (meshes/bed3d.py, gdim from the case's 3-component gravity),
+    with yang2017 walls on two sides: conservation, bounds, 1 = 2 ranks."""
+    one, two = _run_with(tmp_path, 1, "closed_box3d.toml"), _run_with(tmp_path, 2, "closed_box3d.toml")
+    for d in (one, two):
+        assert d["status"] == "completed" and d["steps"] >= 10
+        assert abs(d["volume_final"] - d["volume_initial"]) <= 1e-10 * d["volume_initial"]
+        assert d["bounds"]["eps_s"][0] >= 0.0 and d["bounds"]["theta_t"][0] > 0.0
+        assert abs(d["volume_initial"] - 0.3 * 0.02 * 0.01 * 0.02) < 1e-15
+    for k, v in one["norms"].items():
+        assert abs(v - two["norms"][k]) <= 1e-8 * max(abs(v), 1e-300), k
+    assert one["norms"]["u_s"] > 0           # gravity and the walls do move the solids

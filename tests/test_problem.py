@@ -7,7 +7,7 @@ import ufl
 from dolfinx import fem
 
 from fem_tfm.case import load_case
-from fem_tfm.mesh import build_mesh
+from fem_tfm.mesh import case_mesh
 from fem_tfm.problem import TwoFluidProblem
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -16,7 +16,7 @@ COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.5", "init
 
 def test_superficial_velocity_enters_and_leaves():
     case = load_case(os.path.join(ROOT, "cases", "fluidised_bed.toml"), overrides=COARSE)
-    tagged = build_mesh(case.mesh.script, dict(case.mesh.parameters))
+    tagged = case_mesh(case)
     pb = TwoFluidProblem(case, tagged)
     pb.step(2e-4)
     f, n = pb.fields, pb.n

@@ -14,6 +14,7 @@ import sys
 
 import numpy as np
 import pytest
+import shutil
 
 from fem_tfm.case import load_case
 from fem_tfm.closures import kinetic_theory as kt
@@ -42,7 +43,7 @@ def fem_run(variant, tmp_path_factory):
         out = tmp_path_factory.mktemp("shear_" + "_".join(variant))
         summary = run_case(CASE, overrides=VARIANTS[variant], output=str(out), log=lambda *a: None).as_dict()
         case = load_case(CASE, VARIANTS[variant])
-        _runs[variant] = (case, summary, json.loads((out / "profile.json").read_text()))
+        _runs[variant] = (case, summary, json.loads((out / "profile.json").read_text()), out)
     return _runs[variant]
 
 
@@ -52,7 +53,7 @@ def rel(a, b):
 
 @pytest.mark.parametrize("variant", sorted(VARIANTS), ids="-".join)
 def test_profile_agrees_with_the_1d_reference(variant, tmp_path_factory):
-    case, summary, p = fem_run(variant, tmp_path_factory)
+    case, summary, p, _ = fem_run(variant, tmp_path_factory)
     assert summary["status"] == "completed" and summary["steady_residual_ratio"] <= 1e-10
     ref = shear_flow_from_case(case).profile_dict(p["y"])
     errors = {k: rel(p[k], ref[r]) for k, r in FIELDS.items() if not (k == "theta_r" and variant[0] == "smooth")}
@@ -72,7 +73,7 @@ def test_wall_stress_ratio_is_the_wall_library_value_of_the_wall_state(variant, 
     wall state, and the reference's S/N."""
     from fem_tfm.case import wall_model
 
-    case, _, p = fem_run(variant, tmp_path_factory)
+    case, _, p, _ = fem_run(variant, tmp_path_factory)
     cl = closures_of(case)
     props = cl.particles
     y, u = np.array(p["y"]), np.array(p["u_s_x"])
@@ -97,7 +98,7 @@ def test_wall_stress_ratio_is_the_wall_library_value_of_the_wall_state(variant, 
 
 
 def test_two_ranks_give_the_one_rank_profile(tmp_path, tmp_path_factory):
-    _, _, one = fem_run(("rough", "yang2017"), tmp_path_factory)
+    _, _, one, _ = fem_run(("rough", "yang2017"), tmp_path_factory)
     r = subprocess.run([os.path.join(BIN, "mpirun"), "-n", "2", os.path.join(BIN, "fem-tfm"), "run", CASE,
                         "--output", str(tmp_path)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
@@ -111,3 +112,21 @@ def test_a_run_that_does_not_reach_the_steady_state_says_so(tmp_path):
     s = run_case(CASE, overrides=["steady.max_steps=5"], output=str(tmp_path), log=lambda *a: None).as_dict()
     assert s["status"] == "failed" and "steady.max_steps = 5" in s["message"] and s["steps"] == 5
     assert s["steady_residual_ratio"] > 1e-3
+
+
+def test_paraview_opens_the_line_mesh_series(tmp_path, tmp_path_factory):
+    from tests.test_output import PV_SCRIPT
+
+    pvpython = shutil.which("pvpython")
+    if pvpython is None:
+        pytest.skip("pvpython (Debian's paraview package; make peers) is not on PATH: ParaView reading not checked")
+    *_, out = fem_run(("rough", "yang2017"), tmp_path_factory)
+    script = tmp_path / "pv.py"
+    script.write_text(PV_SCRIPT)
+    xdmf = str((out / "fields.xdmf").resolve())
+    r = subprocess.run([pvpython, str(script), str(tmp_path / "pv.json"), xdmf], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads((tmp_path / "pv.json").read_text())[xdmf]
+    assert len(res["times"]) >= 2 and "eps_s [-]" in res["cell"]
+    assert {"u_s [m s^-1]", "theta_t [m^2 s^-2]", "theta_r [m^2 s^-2]"} <= set(res["point"])

@@ -15,7 +15,7 @@ import pytest
 
 from fem_tfm.case import load_case
 from fem_tfm.closures import kinetic_theory as kt
-from fem_tfm.mesh import build_mesh
+from fem_tfm.mesh import case_mesh
 from fem_tfm.problem import TwoFluidProblem, closures_of
 from fem_tfm.timestepping import TimeStepper
 
@@ -38,7 +38,7 @@ def haff(case, t):
 def final_theta(scheme, unknown, dt):
     case = load_case(CASE, COOLING + [f"time.scheme={scheme}", f"time.dt={dt}", f"time.end_time={END}",
                                       f"discretisation.granular_temperature={unknown}"])
-    tm = build_mesh(case.mesh.script, dict(case.mesh.parameters))
+    tm = case_mesh(case)
     pb = TwoFluidProblem(case, tm)
     status, t = TimeStepper(pb, log=lambda *a: None).run(0.0, END)
     assert status == "completed" and abs(t - END) < 1e-12

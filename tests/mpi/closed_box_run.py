@@ -1,5 +1,6 @@
-"""Run tests/cases/closed_box.toml for its end time and write the final fields' norms and the
-solids volumes as JSON (argv[1]); run serially and under mpirun to compare."""
+"""Run tests/cases/closed_box.toml (or the case of tests/cases named by argv[2]) for its end time
+with the overrides that follow and write the final fields' norms and the solids volumes as JSON
+(argv[1]); run serially and under mpirun to compare."""
 import json
 import os
 import sys
@@ -10,12 +11,14 @@ from dolfinx import fem
 from mpi4py import MPI
 
 from fem_tfm.case import load_case
-from fem_tfm.mesh import build_mesh
+from fem_tfm.mesh import case_mesh
 from fem_tfm.problem import TwoFluidProblem
 from fem_tfm.timestepping import TimeStepper
 
-case = load_case(os.path.join(os.path.dirname(__file__), "..", "cases", "closed_box.toml"), overrides=sys.argv[2:])
-tagged = build_mesh(case.mesh.script, dict(case.mesh.parameters))
+args = sys.argv[2:]
+name = args.pop(0) if args and args[0].endswith(".toml") else "closed_box.toml"   # a case of tests/cases
+case = load_case(os.path.join(os.path.dirname(__file__), "..", "cases", name), overrides=args)
+tagged = case_mesh(case)
 problem = TwoFluidProblem(case, tagged)
 v0 = problem.solids_volume()
 stepper = TimeStepper(problem, log=lambda *a: None)
@@ -24,7 +27,8 @@ comm = MPI.COMM_WORLD
 norms = {k: comm.allreduce(fem.assemble_scalar(fem.form(ufl.inner(f, f) * ufl.dx)), op=MPI.SUM)
          for k, f in problem.fields.items()}
 out = {"status": status, "t": t, "steps": stepper.record.steps, "volume_initial": v0,
-       "volume_final": problem.solids_volume(), "norms": norms, "bounds": problem.bounds()}
+       "volume_final": problem.solids_volume(), "norms": norms, "bounds": problem.bounds(),
+       "linear_solver": [problem.problem.solver.getKSP().getType(), problem.problem.solver.getKSP().getPC().getType()]}
 if comm.rank == 0:
     with open(sys.argv[1], "w") as fh:
         json.dump(out, fh)
