@@ -392,6 +392,13 @@ SCHEMA = (
         Key("granular_temperature", "choice", "log", doc="Newton's unknown for Theta_t, Theta_r: "
             "log (s = ln Theta in P1, Theta = exp(s) stays positive) or theta (Theta in P1)",
             choices=("log", "theta")),
+        Key("theta_min", "real", 1e-8, "m^2/s^2", "lower bound of Theta_t, Theta_r, kept by the "
+            "variational-inequality Newton (PETSc vinewtonssls): where the "
+            "dissipation would drive Theta below it (a packed, unsheared layer) it stays there; 0: no "
+            "bound (plain Newton)", lo=0.0),
+        Key("dilute_viscosity", "real", 1e-3, "m^2/s", "nu_d of the freeboard's solids viscosity "
+            "nu_d rho_s eps_s exp(-eps_s/0.01), which acts only where eps_s ~ 0 (there the kinetic "
+            "theory leaves u_s nearly undamped); its work heats Theta_t", lo=0.0),
     )),
     Section("solver", "Nonlinear (PETSc SNES) and linear solver. PETSc options are layered: the "
             "preset's, then the `snes_*` keys given here, then `[solver.petsc]`.", (

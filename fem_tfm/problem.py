@@ -30,7 +30,6 @@ from .solvers import blocked_problem, solve
 
 QUADRATURE = 4                 # fixed: UFL's estimate for the closures is in the hundreds
 EPS_COEFFICIENT_FLOOR = 1e-4   # eps_s inside closures and inertia (numerics-lessons.md, run D/E)
-DILUTE_VISCOSITY = 1e-3        # m^2/s, times rho_s eps exp(-eps/0.01): only where eps_s ~ 0 (run E)
 #: field: (family, degree, vector-valued)
 ELEMENTS = {"eps_s": ("DG", 0, False), "u_s": ("Lagrange", 2, True), "theta_t": ("Lagrange", 1, False),
             "theta_r": ("Lagrange", 1, False), "u_g": ("Lagrange", 2, True), "p": ("Lagrange", 1, False)}
@@ -122,9 +121,12 @@ class TwoFluidProblem:
         groups = {"eps_s": ("eps_s",), "u_s": ("u_s",), "energy": ("theta_t", "theta_r"), "gas": ("u_g", "p")}
         order = list(self.unknown_of)
         splits = [(g, [order.index(k) for k in ks if k in order]) for g, ks in groups.items()]
+        theta_min = case.discretisation.theta_min
+        bounds = {i: (math.log(theta_min) if u != k else theta_min)
+                  for i, (k, u) in enumerate(self.unknown_of.items()) if k.startswith("theta")} if theta_min else None
         self.problem = blocked_problem(self.residual, list(self.unknowns.values()), self.bcs,
                                        options=petsc_options, name="tfm", preset=case.solver.preset,
-                                       splits=[sp for sp in splits if sp[1]])
+                                       splits=[sp for sp in splits if sp[1]], lower_bounds=bounds)
         self.initialise()
 
     # -- residual -----------------------------------------------------------------------------
@@ -144,7 +146,8 @@ class TwoFluidProblem:
         eps_rho = fc["eps_s"] * rho_s
         F = (continuity.time_derivative(f["eps_s"], old["eps_s"], v["eps_s"], dt, dx)
              + continuity.upwind_flux(f["eps_s"], f["u_s"], v["eps_s"], self.n, self.dS, self.ds))
-        nu_dilute = DILUTE_VISCOSITY * rho_s * fc["eps_s"] * ufl.exp(-fc["eps_s"] / 0.01)
+        nu_dilute = (self.case.discretisation.dilute_viscosity * rho_s * fc["eps_s"]
+                     * ufl.exp(-fc["eps_s"] / 0.01))   # only where eps_s ~ 0 (numerics-lessons.md run E)
         F += (sm.time_derivative(eps_rho, f["u_s"], old["u_s"], v["u_s"], dt, dx)
               + eq.solids_momentum_interior(cl, fc, v["u_s"], dx)
               + nu_dilute * ufl.inner(ufl.grad(f["u_s"]), ufl.grad(v["u_s"])) * dx)

@@ -30,23 +30,52 @@ class SolveError(RuntimeError):
     """SNES did not converge; the message gives the reason code and the residual history."""
 
 
-def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", preset="direct_mumps", splits=None):
+def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", preset="direct_mumps", splits=None,
+                    lower_bounds=None):
     """A NonlinearProblem over separate spaces (``ufl.MixedFunctionSpace`` + ``extract_blocks``:
     3x fewer nonzeros than a mixed element, dolfinx-0.11 notes §b), one options prefix per problem.
     PETSc options: the ``preset``'s (PRESETS), then ``options``. ``splits``: [(name, [field
-    indices])] for a fieldsplit preconditioner (default: one split per field)."""
+    indices])] for a fieldsplit preconditioner (default: one split per field). ``lower_bounds``:
+    {field index: value}; with any, Newton is the variational-inequality Newton (semismooth
+    ``vinewtonssls``, in the full space, so fieldsplit index sets stay valid in parallel; the
+    reduced-space ``vinewtonrsls`` failed there with PETSc error 77): the solution respects the
+    bounds."""
     import ufl
 
     prefix = f"{name}_{next(_prefixes)}_"  # identical on all ranks: creation order is collective
     opts = {**PRESETS[preset], **(options or {})}
+    if lower_bounds:
+        opts["snes_type"] = "vinewtonssls"
     if len(fields) == 1:
-        return NonlinearProblem(residual, fields[0], bcs=list(bcs), petsc_options_prefix=prefix, petsc_options=opts)
-    F = ufl.extract_blocks(residual)
-    problem = NonlinearProblem(F, fields, bcs=list(bcs), kind="mpi", J=_jacobian_blocks(F, fields),
-                               petsc_options_prefix=prefix, petsc_options=opts)
+        problem = NonlinearProblem(residual, fields[0], bcs=list(bcs), petsc_options_prefix=prefix, petsc_options=opts)
+    else:
+        F = ufl.extract_blocks(residual)
+        problem = NonlinearProblem(F, fields, bcs=list(bcs), kind="mpi", J=_jacobian_blocks(F, fields),
+                                   petsc_options_prefix=prefix, petsc_options=opts)
     if opts.get("pc_type") == "fieldsplit":
         _set_field_splits(problem, fields, splits or [(f.name, [i]) for i, f in enumerate(fields)])
+    if lower_bounds:
+        _set_lower_bounds(problem, fields, lower_bounds)
     return problem
+
+
+def _owned_ranges(fields):
+    """(start, stop) of each field's owned entries in the local part of the blocked vector."""
+    import numpy as np
+
+    sizes = [f.function_space.dofmap.index_map.size_local * f.function_space.dofmap.index_map_bs for f in fields]
+    ends = np.cumsum(sizes)
+    return list(zip(ends - sizes, ends))
+
+
+def _set_lower_bounds(problem, fields, lower_bounds):
+    lower, upper = problem.x.duplicate(), problem.x.duplicate()
+    lower.set(PETSc.NINFINITY)
+    upper.set(PETSc.INFINITY)
+    for i, (a, b) in enumerate(_owned_ranges(fields)):
+        if i in lower_bounds:
+            lower.array[a:b] = lower_bounds[i]
+    problem.solver.setVariableBounds(lower, upper)
 
 
 def _set_field_splits(problem, fields, splits):
@@ -54,13 +83,13 @@ def _set_field_splits(problem, fields, splits):
     the owned dofs of field 0, then of field 1, ..., starting at the rank's ownership range."""
     import numpy as np
 
-    sizes = [f.function_space.dofmap.index_map.size_local * f.function_space.dofmap.index_map_bs for f in fields]
     start = problem.A.getOwnershipRange()[0]
-    offsets = start + np.concatenate([[0], np.cumsum(sizes)])
+    ranges = _owned_ranges(fields)
     comm = problem.A.getComm()
     pc = problem.solver.getKSP().getPC()
     for name, members in splits:
-        idx = np.concatenate([np.arange(offsets[i], offsets[i + 1], dtype=PETSc.IntType) for i in members])
+        idx = np.concatenate([np.arange(start + ranges[i][0], start + ranges[i][1], dtype=PETSc.IntType)
+                              for i in members])
         pc.setFieldSplitIS((name, PETSc.IS().createGeneral(idx, comm=comm)))
 
 
@@ -97,7 +126,7 @@ def solve(problem):
     try:
         problem.solve()
     except PETSc.Error as err:   # e.g. MUMPS on a matrix with inf/NaN: a failed step, not a crash
-        problem.solver.getKSP().reset()   # else the failed factorisation poisons every later solve
+        _recover(problem)
         raise SolveError(f"linear solver error (PETSc error {err.ierr}) after {len(history) - 1} "
                          f"Newton iterations; residuals {history}") from err
     reason = problem.solver.getConvergedReason()
@@ -105,3 +134,15 @@ def solve(problem):
         raise SolveError(f"SNES diverged (reason {reason}) after {len(history) - 1} iterations; "
                          f"residuals {history}")
     return problem.solver.getIterationNumber(), history
+
+
+def _recover(problem):
+    """Make a NonlinearProblem usable again after a PETSc error inside SNESSolve: the aborted
+    KSPSolve leaves the residual vector locked read-only (petsc4py cannot pop the lock), so SNES
+    gets a fresh one, and the KSP drops its failed factorisation."""
+    snes = problem.solver
+    _, (function, args, kargs) = snes.getFunction()
+    fresh = problem.b.duplicate()
+    snes.setFunction(function, fresh, args, kargs)
+    problem._b = fresh            # dolfinx's NonlinearProblem.b (no setter)
+    snes.getKSP().reset()

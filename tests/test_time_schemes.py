@@ -43,8 +43,8 @@ def final_theta(scheme, unknown, dt):
     status, t = TimeStepper(pb, log=lambda *a: None).run(0.0, END)
     assert status == "completed" and abs(t - END) < 1e-12
     th = pb.fields["theta_t"].x.array
-    assert np.ptp(th) <= 1e-12 * th.max()      # stays homogeneous
-    assert np.max(np.abs(pb.fields["u_s"].x.array)) < 1e-12
+    assert np.ptp(th) <= 1e-8 * th.max()       # stays homogeneous (to the Newton tolerance)
+    assert np.max(np.abs(pb.fields["u_s"].x.array)) < 1e-9    # at rest (to the Newton tolerance)
     return float(th[0]), case
 
 
@@ -59,3 +59,17 @@ def test_homogeneous_cooling_converges_at_the_order_of_the_scheme(scheme, order,
     assert a * END > 0.3                         # a real decay, not a flat line
     rates = [math.log2(errors[i] / errors[i + 1]) for i in range(2)]
     assert all(abs(r - order) < 0.2 for r in rates), (errors, rates)
+
+
+@pytest.mark.parametrize("unknown", ["log", "theta"])
+def test_theta_min_is_a_bound_the_cooling_stops_at(unknown):
+    """discretisation.theta_min (variational-inequality Newton): Haff cooling from 1e-3 would reach
+    3.5e-4 m^2/s^2; with the bound at 5e-4 it stops there, never below."""
+    case = load_case(CASE, COOLING + ["time.dt=0.005", f"time.end_time={END}", "discretisation.theta_min=5e-4",
+                                      f"discretisation.granular_temperature={unknown}"])
+    pb = TwoFluidProblem(case, case_mesh(case))
+    lowest = []
+    status, _ = TimeStepper(pb, log=lambda *a: None).run(
+        0.0, END, on_accept=lambda *a: lowest.append(pb.fields["theta_t"].x.array.min()))
+    assert status == "completed" and haff(case, END)[0] < 4e-4
+    assert min(lowest) >= 5e-4 * (1 - 1e-9) and abs(lowest[-1] - 5e-4) < 1e-9 * 5e-4   # to the Newton tolerance

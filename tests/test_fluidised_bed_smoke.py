@@ -1,0 +1,60 @@
+"""CI smoke of the bubbling bed (issue 4): cases/fluidised_bed.toml on a coarse mesh (6 x 20 cells
+over the lower 0.5 m, bed 0.25 m) for 0.05 s. It must complete with the solids volume conserved
+(nothing leaves: the net inflow is zero), eps_s in [0, eps_max), Theta_t >= theta_min and finite
+output; 1 and 2 ranks agree over the first 0.01 s. The 2 s run is a benchmark, not a test."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CASE = os.path.join(ROOT, "cases", "fluidised_bed.toml")
+BIN = os.path.dirname(sys.executable)
+COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.5", "initial.bed_height=0.25",
+          "output.every_n_steps=50"]
+
+
+def _run(out, end, ranks=1):
+    cmd = [os.path.join(BIN, "fem-tfm"), "run", CASE, "--output", str(out), "--end-time", str(end)]
+    for o in COARSE:
+        cmd += ["--set", o]
+    if ranks > 1:
+        cmd = [os.path.join(BIN, "mpirun"), "-n", str(ranks), *cmd]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return json.loads((out / "summary.json").read_text())
+
+
+def _final(out):
+    from mpi4py import MPI
+
+    from fem_tfm.output import read_checkpoint
+
+    functions, t, _, _ = read_checkpoint(os.path.join(out, "checkpoints"), MPI.COMM_SELF)
+    return t, functions
+
+
+def test_coarse_bed_runs_conserving_and_within_bounds(tmp_path):
+    s = _run(tmp_path, 0.05)
+    assert s["status"] == "completed" and abs(s["t_reached"] - 0.05) < 1e-9, s.get("message")
+    v0, v1 = s["solids_volume_initial"], s["solids_volume_final"]
+    assert abs(v1 - v0) <= 1e-10 * v0 and abs(s["solids_volume_net_inflow"]) <= 1e-10 * v0
+    assert 0.0 <= s["eps_s_min"] and s["eps_s_max"] < 0.62 and s["theta_t_min"] >= 1e-8 * (1 - 1e-9)
+    _, f = _final(tmp_path)
+    assert all(np.isfinite(fn.x.array).all() for fn in f.values())
+    assert f["u_s"].x.array.std() > 0          # the bed moves
+    xdmf = (tmp_path / "fields.xdmf").read_text()
+    assert xdmf.count('<Time Value="') >= 3 * 5   # 5 fields at t = 0, 0.01, ..., 0.05 at least
+
+
+def test_coarse_bed_one_and_two_ranks_agree(tmp_path):
+    one, two = tmp_path / "one", tmp_path / "two"
+    s1, s2 = _run(one, 0.01), _run(two, 0.01, ranks=2)
+    assert s1["status"] == s2["status"] == "completed" and s1["steps"] == s2["steps"] and s2["ranks"] == 2
+    (t1, f1), (t2, f2) = _final(one), _final(two)
+    assert t1 == t2
+    for k in f1:   # dof numbering may differ between the two rebuilt meshes: compare sorted values
+        a, b = np.sort(f1[k].x.array), np.sort(f2[k].x.array)
+        assert np.max(np.abs(a - b)) <= 1e-8 * max(np.max(np.abs(a)), 1e-300), k
