@@ -122,8 +122,10 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
         if comm.rank == 0:
             atomic_write_json(os.path.join(folder, "profile.json"), profile)
     summary.observe_fields(eps_s=problem.fields["eps_s"], theta_t=problem.fields["theta_t"])
-    summary.set(solids_volume_final=problem.solids_volume(), solids_volume_net_inflow=state["net_inflow"],
-                solve_time_s=stepper.record.solve_time_s)
+    assembly = problem.problem.assembly_time_s   # residual and Jacobian assembly inside Newton
+    summary.add_time("assembly", assembly)       # added: a restarted run keeps the time before
+    summary.add_time("solve", stepper.record.solve_time_s - assembly)   # the linear algebra of Newton
+    summary.set(solids_volume_final=problem.solids_volume(), solids_volume_net_inflow=state["net_inflow"])
     done = status in ("completed", "steady")
     summary.finish("completed" if done else "failed", None if done else status)
     summary.write(folder)

@@ -36,16 +36,17 @@ def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", pres
     3x fewer nonzeros than a mixed element, dolfinx-0.11 notes §b), one options prefix per problem.
     PETSc options: the ``preset``'s (PRESETS), then ``options``. ``splits``: [(name, [field
     indices])] for a fieldsplit preconditioner (default: one split per field). ``lower_bounds``:
-    {field index: value}; with any, Newton is the variational-inequality Newton (semismooth
-    ``vinewtonssls``, in the full space, so fieldsplit index sets stay valid in parallel; the
-    reduced-space ``vinewtonrsls`` failed there with PETSc error 77): the solution respects the
-    bounds."""
+    {field index: value}; with any, Newton is a variational-inequality Newton whose solution
+    respects the bounds: the reduced-space ``vinewtonrsls`` (fewer steps and rejections on the bed
+    than the semismooth one, docs/numerics.md), or with a fieldsplit preconditioner the semismooth
+    ``vinewtonssls``, which works in the full space, so the split index sets stay valid (the
+    reduced space fails there on 2 ranks, PETSc error 77)."""
     import ufl
 
     prefix = f"{name}_{next(_prefixes)}_"  # identical on all ranks: creation order is collective
     opts = {**PRESETS[preset], **(options or {})}
-    if lower_bounds:
-        opts["snes_type"] = "vinewtonssls"
+    if lower_bounds and not str(opts.get("snes_type")).startswith("vinewton"):   # unless chosen in options
+        opts["snes_type"] = "vinewtonssls" if opts.get("pc_type") == "fieldsplit" else "vinewtonrsls"
     if len(fields) == 1:
         problem = NonlinearProblem(residual, fields[0], bcs=list(bcs), petsc_options_prefix=prefix, petsc_options=opts)
     else:
@@ -56,7 +57,31 @@ def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", pres
         _set_field_splits(problem, fields, splits or [(f.name, [i]) for i, f in enumerate(fields)])
     if lower_bounds:
         _set_lower_bounds(problem, fields, lower_bounds)
+    _time_assembly(problem)
     return problem
+
+
+def _time_assembly(problem):
+    """Wrap the residual and Jacobian callbacks of SNES with timers: ``problem.assembly_time_s``
+    accumulates the seconds spent assembling (the rest of a solve is the linear algebra)."""
+    import time
+
+    problem.assembly_time_s = 0.0
+
+    def timed(fn):
+        def call(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                problem.assembly_time_s += time.perf_counter() - t0
+        return call
+
+    snes = problem.solver
+    b, (function, args, kargs) = snes.getFunction()
+    snes.setFunction(timed(function), b, args, kargs)
+    A, P, (jacobian, args, kargs) = snes.getJacobian()
+    snes.setJacobian(timed(jacobian), A, P, args, kargs)
 
 
 def _owned_ranges(fields):

@@ -39,6 +39,9 @@ def test_run_writes_paraview_series_and_summary(tmp_path):
     assert all(k in s for k in CONTRACT) and s["status"] == "completed" and s["steps"] == 10
     assert abs(s["solids_volume_final"] - s["solids_volume_initial"]) <= 1e-10 * s["solids_volume_initial"]
     assert s["eps_s_min"] >= 0 and s["theta_t_min"] > 0 and s["ranks"] == 1
+    # the time split: assembly (SNES callbacks) and linear algebra, inside the stepping loop
+    assert 0 < s["assembly_time_s"] and 0 < s["solve_time_s"]
+    assert s["assembly_time_s"] + s["solve_time_s"] + s["output_time_s"] <= s["wall_time_s"]
     xdmf = (out / "fields.xdmf").read_text()
     assert xdmf.count('<Time Value="') >= 6 and "eps_s" in xdmf and (out / "fields.h5").exists()
 
