@@ -393,8 +393,8 @@ SCHEMA = (
             "log (s = ln Theta in P1, Theta = exp(s) stays positive) or theta (Theta in P1)",
             choices=("log", "theta")),
         Key("theta_min", "real", 1e-8, "m^2/s^2", "lower bound of Theta_t, Theta_r, kept by the "
-            "variational-inequality Newton (PETSc vinewtonrsls; vinewtonssls with the fieldsplit "
-            "preset): where the "
+            "variational-inequality Newton (PETSc vinewtonssls; `solver.petsc.snes_type = "
+            "\"vinewtonrsls\"` for the reduced-space one): where the "
             "dissipation would drive Theta below it (a packed, unsheared layer) it stays there; 0: no "
             "bound (plain Newton)", lo=0.0),
         Key("dilute_viscosity", "real", 1e-3, "m^2/s", "nu_d of the freeboard's solids viscosity "

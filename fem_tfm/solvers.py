@@ -36,17 +36,17 @@ def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", pres
     3x fewer nonzeros than a mixed element, dolfinx-0.11 notes §b), one options prefix per problem.
     PETSc options: the ``preset``'s (PRESETS), then ``options``. ``splits``: [(name, [field
     indices])] for a fieldsplit preconditioner (default: one split per field). ``lower_bounds``:
-    {field index: value}; with any, Newton is a variational-inequality Newton whose solution
-    respects the bounds: the reduced-space ``vinewtonrsls`` (fewer steps and rejections on the bed
-    than the semismooth one, docs/numerics.md), or with a fieldsplit preconditioner the semismooth
-    ``vinewtonssls``, which works in the full space, so the split index sets stay valid (the
-    reduced space fails there on 2 ranks, PETSc error 77)."""
+    {field index: value}; with any, Newton is the semismooth variational-inequality Newton
+    ``vinewtonssls`` (unless the options name another ``vinewton*``), whose solution respects the
+    bounds to its tolerance. The reduced-space ``vinewtonrsls`` takes fewer steps on the bed but
+    stalls on the steady shear flow and fails with a fieldsplit preconditioner on 2 ranks
+    (docs/numerics.md)."""
     import ufl
 
     prefix = f"{name}_{next(_prefixes)}_"  # identical on all ranks: creation order is collective
     opts = {**PRESETS[preset], **(options or {})}
     if lower_bounds and not str(opts.get("snes_type")).startswith("vinewton"):   # unless chosen in options
-        opts["snes_type"] = "vinewtonssls" if opts.get("pc_type") == "fieldsplit" else "vinewtonrsls"
+        opts["snes_type"] = "vinewtonssls"
     if len(fields) == 1:
         problem = NonlinearProblem(residual, fields[0], bcs=list(bcs), petsc_options_prefix=prefix, petsc_options=opts)
     else:
