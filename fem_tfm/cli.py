@@ -1,4 +1,4 @@
-"""Command-line interface: ``fem-tfm check``, ``fem-tfm mms``, ``fem-tfm walls table|models|figures``."""
+"""Command-line interface: ``fem-tfm run``, ``check``, ``plot``, ``mms``, ``walls table|models|figures``."""
 import argparse
 import json
 import sys
@@ -123,6 +123,10 @@ def main(argv=None):
     r.add_argument("--output", help="output folder (default: output.folder of the case)")
     r.add_argument("--end-time", type=float, help="stop at this time instead of time.end_time")
     r.add_argument("--restart", help="resume from this checkpoint folder (<output>/checkpoints)")
+    pl = sub.add_parser("plot", help="pictures of a run: snapshot strip and bed history (PNG)")
+    pl.add_argument("folder", help="output folder of a run")
+    pl.add_argument("--field", default="eps_s", help="cell field of the strip")
+    pl.add_argument("--count", type=int, default=8, help="snapshots in the strip")
     c = sub.add_parser("check", help="validate a case file without running it")
     c.add_argument("case", help="case file (TOML)")
     c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case value (repeatable)")
@@ -133,7 +137,15 @@ def main(argv=None):
     try:
         if args.command == "run":
             return _run(args)
-        if args.command == "mms":
+        if args.command == "plot":
+            from .plots import bed_history, snapshot_strip
+
+            print(snapshot_strip(args.folder, args.field, args.count))
+            try:
+                print(bed_history(args.folder))
+            except ValueError as err:
+                print(f"fem-tfm: {err}", file=sys.stderr)
+        elif args.command == "mms":
             _mms(args)
         elif args.command == "check":
             _check(args)

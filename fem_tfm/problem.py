@@ -118,6 +118,7 @@ class TwoFluidProblem:
         self._inlet_outlet_conditions()
         un = ufl.dot(self.fields["u_s"], self.n)
         self._outflow_form = fem.form(ufl.conditional(ufl.gt(un, 0.0), self.fields["eps_s"] * un, 0.0) * self.ds)
+        self._diagnostic_forms = self._bed_diagnostic_forms()
         groups = {"eps_s": ("eps_s",), "u_s": ("u_s",), "energy": ("theta_t", "theta_r"), "gas": ("u_g", "p")}
         order = list(self.unknown_of)
         splits = [(g, [order.index(k) for k in ks if k in order]) for g, ks in groups.items()]
@@ -320,6 +321,33 @@ class TwoFluidProblem:
     def solids_volume(self):
         return self.domain.comm.allreduce(fem.assemble_scalar(fem.form(self.fields["eps_s"] * ufl.dx(domain=self.domain))),
                                           op=MPI.SUM)
+
+    def bed_diagnostics(self):
+        """A bed's state in numbers (with gas, an inlet and an outlet; else None): the gas pressure
+        drop inlet -> outlet (boundary means, Pa), the bed weight per inlet area rho_s |g| V_s / A
+        (Pa), which a fluidised bed's pressure drop carries, and the bed height 2 int eps y / int eps
+        along the vertical (the last) axis, exact for a uniform layer from the bottom. Collective."""
+        if self._diagnostic_forms is None:
+            return None
+        comm, gdim = self.domain.comm, self.domain.geometry.dim
+        v = {k: comm.allreduce(fem.assemble_scalar(f), op=MPI.SUM) for k, f in self._diagnostic_forms.items()}
+        g = abs(self.case.physics.gravity[gdim - 1])
+        return {"pressure_drop": v["p_in"] / v["area_in"] - v["p_out"] / v["area_out"],
+                "bed_weight_per_area": self.cl.particles.rho_s * g * v["solids"] / v["area_in"],
+                "bed_height": 2.0 * v["moment"] / v["solids"] if v["solids"] > 0 else 0.0}
+
+    def _bed_diagnostic_forms(self):
+        case = self.case
+        if not (self.gas and case.inlet is not None and case.outlet is not None):
+            return None
+        ds, p, eps = self.ds, self.fields["p"], self.fields["eps_s"]
+        inlet = self.tm.facet_tag(case.inlet.boundary, key="inlet.boundary")
+        outlet = self.tm.facet_tag(case.outlet.boundary, key="outlet.boundary")
+        one = fem.Constant(self.domain, 1.0)
+        height = ufl.SpatialCoordinate(self.domain)[self.domain.geometry.dim - 1]
+        return {k: fem.form(f) for k, f in {
+            "p_in": p * ds(inlet), "area_in": one * ds(inlet), "p_out": p * ds(outlet),
+            "area_out": one * ds(outlet), "solids": eps * self.dx, "moment": eps * height * self.dx}.items()}
 
     def solids_outflow_rate(self):
         """The solids volume leaving through the boundary (m^3/s per unit depth): the upwind

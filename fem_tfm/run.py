@@ -86,6 +86,18 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
                     f"(residual {ratio:.3g} of the initial)")
         return None
 
+    def record_history(t_now):
+        """summary.json's "history": the bed's pressure drop, weight per area and height."""
+        d = problem.bed_diagnostics()
+        if d is not None:
+            h = summary.values.setdefault("history", {"t": [], **{k: [] for k in d}})
+            h["t"].append(t_now)
+            for k, x in d.items():
+                h[k].append(x)
+
+    if not restart:
+        record_history(t)
+
     def on_accept(t_new, dt, its, residuals):
         state["step"] += 1
         state["net_inflow"] -= problem.solids_outflow_rate() * dt
@@ -95,6 +107,7 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
             with summary.timed("output"):
                 writer.write(t_new)
                 summary.observe_fields(eps_s=problem.fields["eps_s"], theta_t=problem.fields["theta_t"])
+                record_history(t_new)
                 summary.write(folder)
             say(f"t = {t_new:.6g} s  dt = {dt:.3g} s  step {state['step']}  Newton {its}  "
                 f"residual {residuals[0]:.2e} -> {residuals[-1]:.2e}")
@@ -112,6 +125,7 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
                             stop=steady_reached if steady else None)
     if t > writer.times[-1]:
         writer.write(t)        # the final state, unless just written
+        record_history(t)
     writer.close()
     write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.checkpoint_functions(), t, state["step"],
                      extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0,

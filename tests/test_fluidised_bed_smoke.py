@@ -8,12 +8,13 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE = os.path.join(ROOT, "cases", "fluidised_bed.toml")
 BIN = os.path.dirname(sys.executable)
 COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.5", "initial.bed_height=0.25",
-          "output.every_n_steps=50"]
+          "output.every_n_steps=25"]
 
 
 def _run(out, end, ranks=1):
@@ -47,6 +48,17 @@ def test_coarse_bed_runs_conserving_and_within_bounds(tmp_path):
     assert f["u_s"].x.array.std() > 0          # the bed moves
     xdmf = (tmp_path / "fields.xdmf").read_text()
     assert xdmf.count('<Time Value="') >= 3 * 5   # 5 fields at t = 0, 0.01, ..., 0.05 at least
+    # the bed's history: the pressure drop settles onto the bed weight per area; the bed expands
+    h = s["history"]
+    assert h["t"][0] == 0.0 and abs(h["t"][-1] - 0.05) < 1e-9 and len(set(map(len, h.values()))) == 1
+    assert abs(h["pressure_drop"][-1] / h["bed_weight_per_area"][-1] - 1) < 0.05
+    assert h["bed_height"][0] == pytest.approx(0.25, rel=1e-12) and h["bed_height"][-1] > 0.25
+    # the pictures of the run
+    r = subprocess.run([os.path.join(BIN, "fem-tfm"), "plot", str(tmp_path)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    for name in ("strip.png", "history.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_coarse_bed_one_and_two_ranks_agree(tmp_path):
