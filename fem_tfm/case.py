@@ -397,6 +397,10 @@ SCHEMA = (
             "\"vinewtonrsls\"` for the reduced-space one): where the "
             "dissipation would drive Theta below it (a packed, unsheared layer) it stays there; 0: no "
             "bound (plain Newton)", lo=0.0),
+        Key("dilute_transport_eps", "real", 0.0, "", "eps_d of a freeboard regularisation: the "
+            "kinetic-theory viscosities and conductivities are multiplied by eps_s/(eps_s + eps_d), so "
+            "that they vanish with eps_s like the phase's inertia (as Syamlal-Rogers-O'Brien's dilute "
+            "forms do); changes them by < eps_d/eps_s where the bed is; 0: off", lo=0.0, hi=0.1),
         Key("dilute_viscosity", "real", 1e-3, "m^2/s", "nu_d of the freeboard's solids viscosity "
             "nu_d rho_s eps_s exp(-eps_s/0.01), which acts only where eps_s ~ 0 (there the kinetic "
             "theory leaves u_s nearly undamped); its work heats Theta_t", lo=0.0),

@@ -34,12 +34,14 @@ class Closures:
     mu_g: float = 1.8e-5
     frictional_pressure: object = None
     frictional_viscosity: object = None
+    transport_scale: object = None  # chi(eps_s) multiplying the kinetic-theory mu_t, mu_r, zeta, kappa
 
     def solids(self, f):
         """Kinetic-theory coefficients at state f (rough-spheres.md; Lun 1984 for smooth spheres)."""
         theta_r = f.get("theta_r", 0.0)
         args = (self.particles, f["eps_s"], self.g0(f["eps_s"]), f["theta_t"], theta_r)
-        p_s, mu_t = kt.solids_pressure(*args), kt.shear_viscosity(*args)
+        chi = 1.0 if self.transport_scale is None else self.transport_scale(f["eps_s"])
+        p_s, mu_t = kt.solids_pressure(*args), chi * kt.shear_viscosity(*args)
         if self.frictional_pressure is not None:
             p_f = self.frictional_pressure(f["eps_s"])
             p_s = p_s + p_f
@@ -48,9 +50,9 @@ class Closures:
                 dev = D - ufl.tr(D) / len(f["u_s"]) * ufl.Identity(len(f["u_s"]))
                 mu_t = mu_t + self.frictional_viscosity(p_f, 0.5 * ufl.inner(dev, dev))
         return SimpleNamespace(
-            p_s=p_s, mu_t=mu_t, mu_r=kt.rotational_viscosity(*args),
-            zeta=kt.bulk_viscosity(*args), kappa_t=kt.conductivity_translational(*args),
-            kappa_r=kt.conductivity_rotational(*args), gamma_t=kt.dissipation_translational(*args),
+            p_s=p_s, mu_t=mu_t, mu_r=chi * kt.rotational_viscosity(*args),
+            zeta=chi * kt.bulk_viscosity(*args), kappa_t=chi * kt.conductivity_translational(*args),
+            kappa_r=chi * kt.conductivity_rotational(*args), gamma_t=kt.dissipation_translational(*args),
             gamma_r=kt.dissipation_rotational(*args), g0=args[2])
 
     def solids_stress(self, f, c=None):

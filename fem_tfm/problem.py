@@ -51,9 +51,11 @@ def closures_of(case):
     if case.gas.enabled:
         law, gas = get_drag(case.closures.drag), case.gas
         drag = lambda f: law(f["eps_s"], eq.slip2(f["u_g"] - f["u_s"]), gas.rho_g, gas.mu_g, props.d)  # noqa: E731
+    eps_dilute = case.discretisation.dilute_transport_eps
     return eq.Closures(particles=props, gravity=ufl.as_vector(case.physics.gravity),
                        g0=lambda e: g0_fn(e, eps_max=eps_max), drag=drag, rho_g=case.gas.rho_g,
-                       mu_g=case.gas.mu_g, frictional_pressure=friction, frictional_viscosity=viscosity)
+                       mu_g=case.gas.mu_g, frictional_pressure=friction, frictional_viscosity=viscosity,
+                       transport_scale=(lambda e: e / (e + eps_dilute)) if eps_dilute else None)
 
 
 def _normal_axis(domain, facets):

@@ -57,3 +57,23 @@ def test_case_friction_adds_pressure_and_schaeffer_viscosity():
         np.testing.assert_allclose(p_s, kt.solids_pressure(props, eps, g0, theta) + p_f, rtol=1e-12)
         np.testing.assert_allclose(mu_t, kt.shear_viscosity(props, eps, g0, theta) + mu_f, rtol=1e-12)
         assert (p_f > 0) == (eps > jj.eps_min)
+
+
+def test_dilute_transport_scaling_multiplies_only_the_transport_coefficients():
+    """discretisation.dilute_transport_eps = e_d: mu_t, mu_r, zeta, kappa_t, kappa_r times
+    eps/(eps + e_d); p_s and the dissipation unchanged (numpy state, rough spheres, no friction)."""
+    import numpy as np
+
+    from fem_tfm.problem import closures_of
+
+    base = os.path.join(ROOT, "tests", "cases", "closed_box.toml")
+    plain = closures_of(load_case(base, ["closures.frictional=none"]))
+    scaled = closures_of(load_case(base, ["closures.frictional=none", "discretisation.dilute_transport_eps=0.01"]))
+    eps = np.array([1e-4, 1e-2, 0.3])
+    state = {"eps_s": eps, "theta_t": np.full(3, 1e-3), "theta_r": np.full(3, 5e-4)}
+    a, b = plain.solids(state), scaled.solids(state)
+    chi = eps / (eps + 0.01)
+    for k in ("mu_t", "mu_r", "zeta", "kappa_t", "kappa_r"):
+        np.testing.assert_allclose(getattr(b, k), chi * getattr(a, k), rtol=1e-14, err_msg=k)
+    for k in ("p_s", "gamma_t", "gamma_r"):
+        np.testing.assert_allclose(getattr(b, k), getattr(a, k), rtol=1e-14, err_msg=k)
