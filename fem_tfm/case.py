@@ -397,6 +397,9 @@ SCHEMA = (
             "\"vinewtonrsls\"` for the reduced-space one): where the "
             "dissipation would drive Theta below it (a packed, unsheared layer) it stays there; 0: no "
             "bound (plain Newton)", lo=0.0),
+        Key("grad_div", "real", 0.0, "", "c of the grad-div terms c h div(mix) (rho_g |u_g| div(v_g) + "
+            "eps_s rho_s |u_s| div(v_s)), mix = eps_g u_g + eps_s u_s: penalise the mixture divergence "
+            "that the P1-tested constraint leaves free inside cells (consistent); 0: off", lo=0.0),
         Key("dilute_transport_eps", "real", 0.0, "", "eps_d of a freeboard regularisation: the "
             "kinetic-theory viscosities and conductivities are multiplied by eps_s/(eps_s + eps_d), so "
             "that they vanish with eps_s like the phase's inertia (as Syamlal-Rogers-O'Brien's dilute "

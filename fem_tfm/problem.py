@@ -168,6 +168,13 @@ class TwoFluidProblem:
                   + eq.gas_momentum_interior(cl, fc, v["u_g"], dx)   # the same floored eps_s and drag as the solids
                   + gm.mixture_volume(eps_g, f["u_g"], f["eps_s"], f["u_s"], v["p"], dx)
                   + ufl.dot((1 - eps_b) * f["u_g"] + eps_b * f["u_s"], self.n) * v["p"] * self.ds)
+            c = self.case.discretisation.grad_div
+            if c:   # grad-div: the mixture divergence inside cells, docs/numerics.md
+                mix = ufl.div(eps_g * f["u_g"] + f["eps_s"] * f["u_s"])
+                h = ufl.CellDiameter(self.domain)
+                gamma = c * cl.rho_g * ufl.sqrt(ufl.dot(f["u_g"], f["u_g"]) + 1e-4) * h
+                gamma_s = c * eps_rho * ufl.sqrt(ufl.dot(f["u_s"], f["u_s"]) + 1e-4) * h
+                F += (gamma * ufl.div(v["u_g"]) + gamma_s * ufl.div(v["u_s"])) * mix * dx
         return F + self._walls(fc, v)
 
     def _walls(self, fc, v):

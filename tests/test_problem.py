@@ -77,3 +77,21 @@ def test_dilute_transport_scaling_multiplies_only_the_transport_coefficients():
         np.testing.assert_allclose(getattr(b, k), chi * getattr(a, k), rtol=1e-14, err_msg=k)
     for k in ("p_s", "gamma_t", "gamma_r"):
         np.testing.assert_allclose(getattr(b, k), getattr(a, k), rtol=1e-14, err_msg=k)
+
+
+def test_grad_div_term_reduces_the_pointwise_mixture_divergence():
+    """discretisation.grad_div > 0 penalises div(eps_g u_g + eps_s u_s), which the weak P1-tested
+    mixture constraint leaves free inside cells: after the same 5 steps its L2 norm is smaller."""
+    import math
+
+    norms = {}
+    for c in (0.0, 1.0):
+        case = load_case(os.path.join(ROOT, "cases", "fluidised_bed.toml"), overrides=COARSE + [f"discretisation.grad_div={c}"])
+        pb = TwoFluidProblem(case, case_mesh(case))
+        for _ in range(5):
+            pb.step(2e-4)
+            pb.store(2e-4)
+        f = pb.fields
+        mix = ufl.div((1 - f["eps_s"]) * f["u_g"] + f["eps_s"] * f["u_s"])
+        norms[c] = math.sqrt(fem.assemble_scalar(fem.form(mix * mix * ufl.dx)))
+    assert norms[1.0] < 0.95 * norms[0.0], norms     # measured 1.61 against 1.75
