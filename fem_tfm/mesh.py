@@ -93,3 +93,26 @@ def case_mesh(case, comm=MPI.COMM_WORLD):
     if m.script:
         return build_mesh(m.script, dict(m.parameters or {}), comm=comm, gdim=gdim)
     return build_mesh(msh_file=m.file, comm=comm, gdim=gdim)
+
+
+def write_msh(build, parameters, description, default_out, argv=None):
+    """The command line of a geometry script of meshes/ (``python meshes/X.py --option value --out
+    X.msh``): one flag per entry of its PARAMETERS (booleans as switches), the mesh written as .msh
+    for viewing in gmsh or for ``[mesh] file``. Returns the path written."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=description)
+    for key, (typ, default) in parameters.items():
+        flag = "--" + key.replace("_", "-")
+        ap.add_argument(flag, action="store_true") if typ is bool else ap.add_argument(flag, type=typ, default=default)
+    ap.add_argument("--out", default=default_out)
+    args = vars(ap.parse_args(argv))
+    out = args.pop("out")
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        build(gmsh.model, **args)
+        gmsh.write(out)
+    finally:
+        gmsh.finalize()
+    return out

@@ -43,20 +43,6 @@ def build(model, width=0.15, depth=0.015, height=1.0, cell_size=0.01, structured
 
 
 if __name__ == "__main__":
-    import argparse
+    from fem_tfm.mesh import write_msh
 
-    import gmsh
-
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    for key, (typ, default) in PARAMETERS.items():
-        flag = "--" + key.replace("_", "-")
-        ap.add_argument(flag, action="store_true") if typ is bool else ap.add_argument(flag, type=typ, default=default)
-    ap.add_argument("--out", default="bed3d.msh")
-    args = vars(ap.parse_args())
-    out = args.pop("out")
-    gmsh.initialize()
-    gmsh.option.setNumber("General.Terminal", 0)
-    build(gmsh.model, **args)
-    gmsh.write(out)
-    gmsh.finalize()
-    print(out)
+    print(write_msh(build, PARAMETERS, __doc__.splitlines()[0], "bed3d.msh"))

@@ -35,19 +35,6 @@ def build(model, gap=0.02, cells=200, grading=1.0):
 
 
 if __name__ == "__main__":
-    import argparse
+    from fem_tfm.mesh import write_msh
 
-    import gmsh
-
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    for key, (typ, default) in PARAMETERS.items():
-        ap.add_argument("--" + key, type=typ, default=default)
-    ap.add_argument("--out", default="gap1d.msh")
-    args = vars(ap.parse_args())
-    out = args.pop("out")
-    gmsh.initialize()
-    gmsh.option.setNumber("General.Terminal", 0)
-    build(gmsh.model, **args)
-    gmsh.write(out)
-    gmsh.finalize()
-    print(out)
+    print(write_msh(build, PARAMETERS, __doc__.splitlines()[0], "gap1d.msh"))

@@ -61,3 +61,20 @@ def test_bad_mesh_input_names_the_key(tmp_path):
     tm = build_mesh(SCRIPT, {"cell_size": 0.1, "height": 0.3})
     with pytest.raises(InputError, match="front_wall.*inlet, left_wall, outlet, right_wall"):
         tm.facet_tag("front_wall")
+
+
+def test_a_geometry_script_writes_a_msh_file_that_loads_with_its_groups(tmp_path):
+    """python meshes/gap1d.py --cells 10 --out F (fem_tfm.mesh.write_msh), then [mesh] file = F."""
+    import importlib.util
+
+    from mpi4py import MPI
+
+    from fem_tfm.mesh import build_mesh, write_msh
+
+    path = os.path.join(os.path.dirname(SCRIPT), "gap1d.py")
+    spec = importlib.util.spec_from_file_location("gap1d", path)
+    gap = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gap)
+    out = write_msh(gap.build, gap.PARAMETERS, "gap", "x.msh", ["--cells", "10", "--out", str(tmp_path / "gap.msh")])
+    tm = build_mesh(msh_file=out, comm=MPI.COMM_SELF)
+    assert set(tm.groups) == {"bottom", "top", "gap"} and tm.mesh.topology.index_map(1).size_local == 10
