@@ -80,7 +80,7 @@ def _normal_axis(domain, facets):
 
 class TwoFluidProblem:
     """Fields, residual and boundary conditions of a case on a tagged mesh; ``step(dt)`` solves one
-    implicit Euler step from the stored old state."""
+    BDF1/BDF2 step from the stored state, ``store(dt)`` accepts it, ``restore()`` goes back."""
 
     def __init__(self, case, tagged, petsc_options=None):
         self.case, self.tm = case, tagged
@@ -179,7 +179,6 @@ class TwoFluidProblem:
 
     def _walls(self, fc, v):
         F = 0
-        gdim = self.domain.geometry.dim
         for name, spec in (self.case.walls or {}).items():
             tag = self.tm.facet_tag(name, key=f"walls.{name}")
             facets = self.tm.facet_tags.find(tag)

@@ -113,9 +113,14 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
                 f"residual {residuals[0]:.2e} -> {residuals[-1]:.2e}")
         if state["step"] % chk == 0:
             with summary.timed("checkpoint"):
-                write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.checkpoint_functions(), t_new,
-                                 state["step"], extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0,
-                                        "dt_previous": problem.dt_previous})
+                checkpoint(t_new)
+
+    def checkpoint(t_now):
+        """Everything a restart needs: the unknowns (and BDF2's previous state), the summary so
+        far, the next dt, the steady residual scale and the last step's dt."""
+        write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.checkpoint_functions(), t_now,
+                         state["step"], extra={"summary": summary.state(), "dt": stepper.next_dt,
+                                               "residual0": residual0, "dt_previous": problem.dt_previous})
 
     def on_reject(t_at, dt, why):
         summary.record_step(t_at, dt, False, reason=why)
@@ -127,9 +132,7 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
         writer.write(t)        # the final state, unless just written
         record_history(t)
     writer.close()
-    write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.checkpoint_functions(), t, state["step"],
-                     extra={"summary": summary.state(), "dt": stepper.next_dt, "residual0": residual0,
-                                        "dt_previous": problem.dt_previous})   # the end state, to continue later
+    checkpoint(t)   # the end state, to continue later
     if tagged.mesh.topology.dim == 1:
         walls = [(name, tagged.facet_tags.find(tagged.facet_tag(name))) for name in (case.walls or {})]
         profile = line_profile(problem.fields, walls)
