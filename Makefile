@@ -36,6 +36,11 @@ clean:
 peers:
 	tools/install-peers
 
+# make bed [BED_ARGS="--ranks 2 --cell-size 0.02 --end-time 2"]: the bubbling bed over 2 s (benchmarks/README.md)
+.PHONY: bed
+bed: venv
+	$(PY) benchmarks/bubbling_bed.py $(BED_ARGS)
+
 # make peer [PEER_ARGS="--end-time 0.05 --ranks 2"]: cost against OpenFOAM (benchmarks/README.md)
 .PHONY: peer
 peer: venv peers

@@ -34,7 +34,9 @@ time actually reached, and the comparison is flagged as not valid unless both co
 
 Usage (about 20 s of OpenFOAM per 0.05 s simulated on one core; ours takes minutes):
     .venv/bin/python benchmarks/peer_openfoam.py [--end-time 0.05] [--ranks 1]
-        [--out benchmarks/results/peer_openfoam] [--skip-ours] [--skip-peer]
+        [--set mesh.parameters.cell_size=0.02 ...] [--out benchmarks/results/peer_openfoam]
+        [--skip-ours] [--skip-peer]
+``--set`` changes our case (a coarser mesh, say); the report then says the resolutions differ.
 Output: DIR/peer_openfoam.json, a markdown table on stdout, the OpenFOAM case with its logs in
 DIR/openfoam (log.blockMesh, log.setFields, log.decomposePar, log.twoPhaseEulerFoam) and our run
 in DIR/fem-tfm (summary.json, log.fem-tfm).
@@ -285,15 +287,18 @@ def mesh_cells(case_toml):
     return max(1, round(p["width"] / p["cell_size"])) * max(1, round(p["height"] / p["cell_size"]))
 
 
-def run_ours(out, end_time, ranks):
-    """Run fem-tfm on the case (under the venv's MPICH mpirun for ranks > 1); returns its
-    result dict, from summary.json, whether the run completed or not."""
+def run_ours(out, end_time, ranks, overrides=()):
+    """Run fem-tfm on the case (under the venv's MPICH mpirun for ranks > 1) with the case
+    overrides ``KEY=VALUE`` (``--set``); returns its result dict, from summary.json, whether the
+    run completed or not."""
     folder = out / "fem-tfm"
     if folder.exists():
         shutil.rmtree(folder)
     folder.mkdir(parents=True)
     command = [str(VENV_BIN / "fem-tfm"), "run", str(CASE), "--end-time", f"{end_time:g}",
                "--output", str(folder)]
+    for o in overrides:
+        command += ["--set", o]
     if ranks > 1:
         command = [str(VENV_BIN / "mpirun"), "-n", str(ranks), *command]
     env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
@@ -319,7 +324,10 @@ def run_ours(out, end_time, ranks):
     split = {k: s.get(f"{k}_time_s") or 0.0 for k in ("assembly", "solve", "output", "checkpoint")}
     split["rest"] = wall - sum(split.values())
     resolved = folder / "case.toml"
+    with open(resolved if resolved.exists() else CASE, "rb") as f:
+        cell_size = tomllib.load(f).get("mesh", {}).get("parameters", {}).get("cell_size")
     return {**result, "status": s.get("status"), "message": s.get("message"), "wall_s": wall,
+            "cell_size_m": cell_size,
             "t_reached": t, "wall_s_per_simulated_s": per_simulated_second(wall, t),
             "steps": s.get("steps"), "rejected_steps": s.get("rejected_steps"),
             "wall_s_per_attempted_step": per_step(wall, s.get("steps"), s.get("rejected_steps")),
@@ -364,15 +372,20 @@ def compare(peer, ours, end_time):
     attempted time step (the cost of one step on the same mesh), and whether they are valid."""
     if peer is None or ours is None:
         return {"ratio_ours_over_peer": None, "ratio_per_step_ours_over_peer": None, "valid": False,
-                "note": "one code was skipped"}
+                "equal_resolution": None, "note": "one code was skipped"}
     problems = [f"{r['code']}: {r.get('message') or f'{r['status']} at t = {r['t_reached']:g} s'}"
                 f" (end time {end_time:g} s)" for r in (peer, ours) if r["status"] != "completed"]
     note = ("both reached the end time" if not problems else
             "NOT VALID: " + "; ".join(problems) + ". The ratios are over the time each reached and "
             "the steps each attempted: a stopped run's early steps are not representative")
+    equal = ours.get("cells") is not None and ours.get("cells") >= peer.get("cells", 0)
+    if not equal:
+        note += (f"; at UNEQUAL resolution: ours {ours.get('cells')} cells (cell size "
+                 f"{ours.get('cell_size_m')} m), the peer's {peer.get('cells')}: the parity target is at "
+                 "equal or better resolution")
     return {"ratio_ours_over_peer": ratio(ours, peer, "wall_s_per_simulated_s"),
             "ratio_per_step_ours_over_peer": ratio(ours, peer, "wall_s_per_attempted_step"),
-            "valid": not problems, "note": note}
+            "valid": not problems, "equal_resolution": equal, "note": note}
 
 
 def fmt(x, spec=".3g"):
@@ -414,6 +427,8 @@ def main():
     ap.add_argument("--ranks", type=int, default=1, help="MPI ranks for each code (default 1)")
     ap.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "peer_openfoam",
                     help="output folder (default benchmarks/results/peer_openfoam)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a value of our case (repeatable), e.g. mesh.parameters.cell_size=0.02")
     ap.add_argument("--skip-ours", action="store_true", help="run the peer only")
     ap.add_argument("--skip-peer", action="store_true", help="run fem-tfm only")
     args = ap.parse_args()
@@ -424,7 +439,7 @@ def main():
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     load_start = os.getloadavg()
     peer = None if args.skip_peer else run_peer(out, args.end_time, args.ranks)
-    ours = None if args.skip_ours else run_ours(out, args.end_time, args.ranks)
+    ours = None if args.skip_ours else run_ours(out, args.end_time, args.ranks, args.set)
     comparison = compare(peer, ours, args.end_time)
     report = {"benchmark": "peer_openfoam", "started_at": started, "end_time": args.end_time,
               "ranks": args.ranks, "peer": peer, "ours": ours, **comparison,

@@ -370,6 +370,9 @@ SCHEMA = (
             lo=1.0, lo_open=True),
         Key("cut", "real", 0.5, "", "factor applied to dt after a failed step (down to dt_min)",
             lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        Key("grow_after", "integer", 1, "", "dt grows after this many consecutive easy steps (at most 3 "
+            "Newton iterations each); a failed step resets the count, so a larger value keeps dt "
+            "from climbing straight back to the step that just failed", lo=1),
     )),
     Section("steady", "Pseudo-transient continuation to a steady state (with `physics.steady = true`): "
             "implicit Euler in a pseudo-time whose step grows geometrically (cut on a failed step) "
@@ -397,13 +400,19 @@ SCHEMA = (
             "\"vinewtonrsls\"` for the reduced-space one): where the "
             "dissipation would drive Theta below it (a packed, unsheared layer) it stays there; 0: no "
             "bound (plain Newton)", lo=0.0),
-        Key("grad_div", "real", 0.0, "", "c of the grad-div terms c h div(mix) (rho_g |u_g| div(v_g) + "
-            "eps_s rho_s |u_s| div(v_s)), mix = eps_g u_g + eps_s u_s: penalise the mixture divergence "
+        Key("grad_div", "real", 0.0, "", "c of the grad-div terms c h div(mix) (rho_g norm(u_g) div(v_g) + "
+            "eps_s rho_s norm(u_s) div(v_s)), mix = eps_g u_g + eps_s u_s: penalise the mixture divergence "
             "that the P1-tested constraint leaves free inside cells (consistent); 0: off", lo=0.0),
         Key("dilute_transport_eps", "real", 0.0, "", "eps_d of a freeboard regularisation: the "
             "kinetic-theory viscosities and conductivities are multiplied by eps_s/(eps_s + eps_d), so "
             "that they vanish with eps_s like the phase's inertia (as Syamlal-Rogers-O'Brien's dilute "
             "forms do); changes them by < eps_d/eps_s where the bed is; 0: off", lo=0.0, hi=0.1),
+        Key("lagged_friction", "bool", False, doc="evaluate the frictional (Schaeffer) viscosity "
+            "with the strain rate of the previous step (its pressure stays implicit): first order in "
+            "time like BDF1, and it takes the viscosity's 1/sqrt(I2D) out of Newton's Jacobian"),
+        Key("upwind_viscosity", "real", 0.0, "", "c of an artificial solids viscosity c h norm(u_s) "
+            "eps_s rho_s (h the cell diameter), the viscosity a first-order upwind finite-volume "
+            "scheme adds; first order in h (inconsistent); its work heats Theta_t; 0: off", lo=0.0),
         Key("dilute_viscosity", "real", 1e-3, "m^2/s", "nu_d of the freeboard's solids viscosity "
             "nu_d rho_s eps_s exp(-eps_s/0.01), which acts only where eps_s ~ 0 (there the kinetic "
             "theory leaves u_s nearly undamped); its work heats Theta_t", lo=0.0),
@@ -425,6 +434,9 @@ SCHEMA = (
     Section("output", "What is written, and how often.", (
         Key("folder", "path", Derived("results/CASE", _default_folder), doc="output folder (CASE: the case file's name without .toml)"),
         Key("every_n_steps", "integer", 10, "", "write fields every this many steps", lo=1),
+        Key("interval", "real", None, "s", "write fields at the first step at or after each multiple "
+            "of this time instead (an adaptive run's steps vary); not set: every_n_steps", lo=0.0,
+            lo_open=True),
         Key("checkpoint_every", "integer", 100, "", "write a restart checkpoint every this many steps",
             lo=1),
         Key("fields", "list", Derived("all fields of the run", lambda d, c: _run_fields(d)), "",

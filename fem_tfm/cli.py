@@ -127,6 +127,8 @@ def main(argv=None):
     pl.add_argument("folder", help="output folder of a run")
     pl.add_argument("--field", default="eps_s", help="cell field of the strip")
     pl.add_argument("--count", type=int, default=8, help="snapshots in the strip")
+    pl.add_argument("--from", dest="t_from", type=float, default=None, help="first time of the strip (s)")
+    pl.add_argument("--to", dest="t_to", type=float, default=None, help="last time of the strip (s)")
     c = sub.add_parser("check", help="validate a case file without running it")
     c.add_argument("case", help="case file (TOML)")
     c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case value (repeatable)")
@@ -140,7 +142,7 @@ def main(argv=None):
         if args.command == "plot":
             from .plots import bed_history, snapshot_strip
 
-            print(snapshot_strip(args.folder, args.field, args.count))
+            print(snapshot_strip(args.folder, args.field, args.count, t_range=(args.t_from, args.t_to)))
             try:
                 print(bed_history(args.folder))
             except ValueError as err:

@@ -46,8 +46,11 @@ class Closures:
             p_f = self.frictional_pressure(f["eps_s"])
             p_s = p_s + p_f
             if self.frictional_viscosity is not None:
-                D = ufl.sym(ufl.grad(f["u_s"]))
-                dev = D - ufl.tr(D) / len(f["u_s"]) * ufl.Identity(len(f["u_s"]))
+                # the strain rate of the previous step where the state gives one (a lagged, Picard-
+                # in-time viscosity: mu_f ~ 1/|D| is Newton's hardest nonlinearity, docs/numerics.md)
+                u_rate = f.get("u_s_friction", f["u_s"])
+                D = ufl.sym(ufl.grad(u_rate))
+                dev = D - ufl.tr(D) / len(u_rate) * ufl.Identity(len(u_rate))
                 mu_t = mu_t + self.frictional_viscosity(p_f, 0.5 * ufl.inner(dev, dev))
         return SimpleNamespace(
             p_s=p_s, mu_t=mu_t, mu_r=chi * kt.rotational_viscosity(*args),

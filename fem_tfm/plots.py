@@ -13,10 +13,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 
-def xdmf_series(folder, field):
-    """[(t, dataset path)] of the named field (its bare name, e.g. "eps_s") in fields.xdmf, and
-    the HDF5 paths of the mesh's geometry and topology."""
-    root = ET.parse(os.path.join(folder, "fields.xdmf")).getroot()
+def xdmf_series(folder, field, basename="fields"):
+    """[(t, dataset path)] of the named field (its bare name, e.g. "eps_s") in BASENAME.xdmf
+    (a resumed run's are fields_from_STEP), and the HDF5 paths of the mesh's geometry and topology."""
+    root = ET.parse(os.path.join(folder, basename + ".xdmf")).getroot()
     mesh = root.find(".//Grid[@Name='mesh']")
     geometry = mesh.find("Geometry/DataItem").text.split(":", 1)[1]
     topology = mesh.find("Topology/DataItem").text.split(":", 1)[1]
@@ -27,12 +27,13 @@ def xdmf_series(folder, field):
                 attribute.get("Name").split(" [")[0] == field:
             series.append((float(grid.find("Time").get("Value")), attribute.find("DataItem").text.split(":", 1)[1]))
     if not series:
-        raise ValueError(f"no field {field!r} in {folder}/fields.xdmf")
+        raise ValueError(f"no field {field!r} in {folder}/{basename}.xdmf")
     return series, geometry, topology
 
 
-def snapshot_strip(folder, field="eps_s", count=8, out=None, vmax=None):
-    """A PNG of ``count`` snapshots of a cell field, evenly spaced over the written times."""
+def snapshot_strip(folder, field="eps_s", count=8, out=None, vmax=None, t_range=(None, None), basename="fields"):
+    """A PNG of ``count`` snapshots of a cell field, evenly spaced over the written times (those
+    within ``t_range`` = (first, last), either None for open) of the series BASENAME.xdmf/.h5."""
     import h5py
     import matplotlib
 
@@ -40,9 +41,13 @@ def snapshot_strip(folder, field="eps_s", count=8, out=None, vmax=None):
     import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
 
-    series, geometry, topology = xdmf_series(folder, field)
+    series, geometry, topology = xdmf_series(folder, field, basename)
+    lo, hi = (-np.inf if t_range[0] is None else t_range[0]), (np.inf if t_range[1] is None else t_range[1])
+    series = [(t, p) for t, p in series if lo - 1e-12 <= t <= hi + 1e-12]
+    if not series:
+        raise ValueError(f"no {field!r} snapshot of {folder} in t = [{lo:g}, {hi:g}] s")
     picks = [series[i] for i in np.unique(np.linspace(0, len(series) - 1, count).round().astype(int))]
-    with h5py.File(os.path.join(folder, "fields.h5"), "r") as h5:
+    with h5py.File(os.path.join(folder, basename + ".h5"), "r") as h5:
         x, cells = h5[geometry][:, :2], h5[topology][:]
         polygons = x[cells]
         values = [h5[path][:].reshape(-1) for _, path in picks]
@@ -58,6 +63,8 @@ def snapshot_strip(folder, field="eps_s", count=8, out=None, vmax=None):
         ax.set_aspect("equal")
         ax.set_title(f"t = {t:.3g} s", fontsize=8)
         ax.set_xticks([])
+        if ax is not axes[0][0]:
+            ax.set_yticks([])       # the first panel's height scale serves them all
     fig.colorbar(pc, ax=axes[0].tolist(), label=field, shrink=0.8)
     out = out or os.path.join(folder, "strip.png")
     fig.savefig(out, dpi=120)

@@ -26,7 +26,7 @@ from .closures.drag import get_drag
 from .closures.frictional import frictional_pressure, frictional_viscosity
 from .closures.radial_distribution import get_radial_distribution
 from .errors import InputError
-from .solvers import blocked_problem, solve
+from .solvers import SolveError, blocked_problem, owned_ranges, solve
 
 QUADRATURE = 4                 # fixed: UFL's estimate for the closures is in the hundreds
 EPS_COEFFICIENT_FLOOR = 1e-4   # eps_s inside closures and inertia (numerics-lessons.md, run D/E)
@@ -145,12 +145,18 @@ class TwoFluidProblem:
         p1, p2 = (self._physical(p) for p in self.previous)
         old = {k: self.c1 * p1[k] - self.c2 * p2[k] for k in f}   # BDF: the "old" state of a one-step form
         fc = self._coefficient_state(f)
+        if self.case.discretisation.lagged_friction:
+            fc["u_s_friction"] = p1["u_s"]
         rho_s = cl.particles.rho_s
         eps_rho = fc["eps_s"] * rho_s
         F = (continuity.time_derivative(f["eps_s"], old["eps_s"], v["eps_s"], dt, dx)
              + continuity.upwind_flux(f["eps_s"], f["u_s"], v["eps_s"], self.n, self.dS, self.ds))
         nu_dilute = (self.case.discretisation.dilute_viscosity * rho_s * fc["eps_s"]
                      * ufl.exp(-fc["eps_s"] / 0.01))   # only where eps_s ~ 0 (numerics-lessons.md run E)
+        c_up = self.case.discretisation.upwind_viscosity
+        if c_up:   # first-order upwind-like viscosity c h |u_s| (docs/numerics.md)
+            nu_dilute = nu_dilute + (c_up * ufl.CellDiameter(self.domain) * eps_rho
+                                     * ufl.sqrt(ufl.dot(f["u_s"], f["u_s"]) + 1e-6))
         F += (sm.time_derivative(eps_rho, f["u_s"], old["u_s"], v["u_s"], dt, dx)
               + eq.solids_momentum_interior(cl, fc, v["u_s"], dx)
               + nu_dilute * ufl.inner(ufl.grad(f["u_s"]), ufl.grad(v["u_s"])) * dx)
@@ -306,6 +312,11 @@ class TwoFluidProblem:
             self.dt.value, self.c1.value, self.c2.value = dt, 1.0, 0.0
         try:
             result = solve(self.problem)
+        except SolveError as err:
+            where = self._residual_hotspot()
+            self.restore()
+            head, _, residuals = str(err).partition(";")   # the stepper reports the head
+            raise SolveError(f"{head}, {where};{residuals}" if where else str(err)) from err
         except Exception:
             self.restore()
             raise
@@ -313,6 +324,37 @@ class TwoFluidProblem:
         return result
 
     # -- diagnostics ---------------------------------------------------------------------------
+    def _residual_hotspot(self):
+        """Where Newton's last residual is largest: the balance law (named by its field) with the
+        largest share of the residual norm, and the place of its largest entry. Collective."""
+        b = self.problem.solver.getFunction()[0]
+        if b is None:
+            return None
+        r = b.getArray(readonly=True)
+        comm = self.domain.comm
+        unknowns = list(self.unknowns.values())
+        local = []
+        for (a, e), (k, fn) in zip(owned_ranges(unknowns), self.fields.items()):
+            part = r[a:e]
+            i = int(np.argmax(np.abs(part))) if part.size else -1
+            local.append((float(part @ part), abs(float(part[i])) if part.size else -1.0, i))
+        shares = np.array([comm.allreduce(sq) for sq, _, _ in local])
+        if not np.isfinite(shares).all() or shares.sum() == 0:
+            return "non-finite residual" if not np.isfinite(shares).all() else None
+        j = int(np.argmax(shares))
+        name = list(self.fields)[j]
+        _, peak, i = local[j]
+        best = comm.allreduce((peak, comm.rank), op=MPI.MAXLOC)
+        xyz = None
+        if comm.rank == best[1] and i >= 0:
+            V = self.fields[name].function_space
+            bs = V.dofmap.index_map_bs
+            xyz = V.tabulate_dof_coordinates()[i // bs][:self.domain.geometry.dim]
+        xyz = comm.bcast(xyz, root=best[1])
+        place = ", ".join(f"{c:.4g}" for c in xyz) if xyz is not None else "?"
+        return (f"largest residual in the {name} equation ({100 * shares[j] / shares.sum():.0f} % of the "
+                f"norm), at ({place})")
+
     def steady_residual_norm(self):
         """The l2 norm of the residual without its time derivatives (dt = inf) at the current
         fields; Dirichlet rows count their misfit. A steady state has it at zero."""

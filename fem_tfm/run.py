@@ -8,6 +8,7 @@ mesh (a gap, meshes/gap1d.py), ``profile.json``: every field across it at the en
 A steady case (``physics.steady``) marches in pseudo-time (``[steady]``) until its steady residual
 has fallen by ``steady.tolerance``; ``t_reached`` is then the pseudo-time.
 """
+import math
 import os
 import time
 
@@ -50,12 +51,13 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
     summary.set_dofs(problem.dofs())
     steady = case.physics.steady
     pseudo = PseudoTime.of_case(case) if steady else None
-    t, step, dt = 0.0, 0, (pseudo or case.time).dt
+    t, step, dt, streak = 0.0, 0, (pseudo or case.time).dt, 0
     if restart:
         _, t, step, extra = read_checkpoint(restart, tagged.mesh, problem.checkpoint_functions())
         problem.resume(extra.get("dt_previous"))
         summary.restore(extra["summary"])
         dt = extra.get("dt", dt)
+        streak = extra.get("dt_streak", 0)
         say(f"restarted from {restart} at t = {t:.6g} s (step {step}, dt = {dt:.3g} s)")
     else:
         summary.set(solids_volume_initial=problem.solids_volume(), solids_volume_net_inflow=0.0)
@@ -98,12 +100,23 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
     if not restart:
         record_history(t)
 
+    interval = case.output.interval
+    state["next_output"] = (math.floor(t / interval * (1 + 1e-9)) + 1) * interval if interval else None
+
+    def output_due(t_new):
+        """Fields are written every output.interval of time, or every output.every_n_steps steps."""
+        if not interval:
+            return state["step"] % case.output.every_n_steps == 0
+        if t_new < state["next_output"] * (1 - 1e-9):
+            return False
+        state["next_output"] = (math.floor(t_new / interval * (1 + 1e-9)) + 1) * interval
+        return True
+
     def on_accept(t_new, dt, its, residuals):
         state["step"] += 1
         state["net_inflow"] -= problem.solids_outflow_rate() * dt
         summary.record_step(t_new, dt, True, its)
-        every, chk = case.output.every_n_steps, case.output.checkpoint_every
-        if state["step"] % every == 0:
+        if output_due(t_new):
             with summary.timed("output"):
                 writer.write(t_new)
                 summary.observe_fields(eps_s=problem.fields["eps_s"], theta_t=problem.fields["theta_t"])
@@ -111,28 +124,32 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
                 summary.write(folder)
             say(f"t = {t_new:.6g} s  dt = {dt:.3g} s  step {state['step']}  Newton {its}  "
                 f"residual {residuals[0]:.2e} -> {residuals[-1]:.2e}")
-        if state["step"] % chk == 0:
+        if state["step"] % case.output.checkpoint_every == 0:
             with summary.timed("checkpoint"):
                 checkpoint(t_new)
 
     def checkpoint(t_now):
         """Everything a restart needs: the unknowns (and BDF2's previous state), the summary so
         far, the next dt, the steady residual scale and the last step's dt."""
+        state["checkpointed"] = state["step"]
         write_checkpoint(os.path.join(folder, "checkpoints"), tagged.mesh, problem.checkpoint_functions(), t_now,
                          state["step"], extra={"summary": summary.state(), "dt": stepper.next_dt,
+                                               "dt_streak": stepper.streak,
                                                "residual0": residual0, "dt_previous": problem.dt_previous})
 
     def on_reject(t_at, dt, why):
         summary.record_step(t_at, dt, False, reason=why)
 
     stepper = TimeStepper(problem, cfg=pseudo, log=say)
+    stepper.streak = streak
     status, t = stepper.run(t, end_time, dt=dt, on_accept=on_accept, on_reject=on_reject,
                             stop=steady_reached if steady else None)
     if t > writer.times[-1]:
         writer.write(t)        # the final state, unless just written
         record_history(t)
     writer.close()
-    checkpoint(t)   # the end state, to continue later
+    if state.get("checkpointed") != state["step"]:
+        checkpoint(t)   # the end state, to continue later (unless it was just written)
     if tagged.mesh.topology.dim == 1:
         walls = [(name, tagged.facet_tags.find(tagged.facet_tag(name))) for name in (case.walls or {})]
         profile = line_profile(problem.fields, walls)

@@ -84,7 +84,7 @@ def _time_assembly(problem):
     snes.setJacobian(timed(jacobian), A, P, args, kargs)
 
 
-def _owned_ranges(fields):
+def owned_ranges(fields):
     """(start, stop) of each field's owned entries in the local part of the blocked vector."""
     import numpy as np
 
@@ -97,7 +97,7 @@ def _set_lower_bounds(problem, fields, lower_bounds):
     lower, upper = problem.x.duplicate(), problem.x.duplicate()
     lower.set(PETSc.NINFINITY)
     upper.set(PETSc.INFINITY)
-    for i, (a, b) in enumerate(_owned_ranges(fields)):
+    for i, (a, b) in enumerate(owned_ranges(fields)):
         if i in lower_bounds:
             lower.array[a:b] = lower_bounds[i]
     problem.solver.setVariableBounds(lower, upper)
@@ -109,7 +109,7 @@ def _set_field_splits(problem, fields, splits):
     import numpy as np
 
     start = problem.A.getOwnershipRange()[0]
-    ranges = _owned_ranges(fields)
+    ranges = owned_ranges(fields)
     comm = problem.A.getComm()
     pc = problem.solver.getKSP().getPC()
     for name, members in splits:

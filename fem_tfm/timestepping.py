@@ -77,6 +77,7 @@ class PseudoTime:
     adaptive: bool = True
     end_time: float = math.inf
     easy_iterations: int = 1000
+    grow_after: int = 1
 
     @classmethod
     def of_case(cls, case):
@@ -93,6 +94,7 @@ class TimeStepper:
         self.easy = getattr(self.cfg, "easy_iterations", EASY_STEP)
         self.record = StepLog()
         self.next_dt = self.cfg.dt
+        self.streak = 0    # easy steps since dt last changed or a step failed (checkpointed)
 
     def _change(self, t, old, new, why):
         self.record.changes.append([t, old, new, why])
@@ -122,6 +124,7 @@ class TimeStepper:
                 if not cfg.adaptive or dt_try * cfg.cut < cfg.dt_min:
                     return f"failed at t = {t:.6g} s: {why}", t
                 dt = dt_try * cfg.cut
+                self.streak = 0
                 self._change(t, dt_try, dt, f"rejected: {why}")
                 continue
             pb.store(dt_try)
@@ -129,10 +132,11 @@ class TimeStepper:
             rec.steps += 1
             rec.iterations.append(its)
             rec.dt_history.append([t, dt_try])
-            if cfg.adaptive and its <= self.easy and dt < cfg.dt_max:
+            self.streak = self.streak + 1 if its <= self.easy else 0
+            if cfg.adaptive and self.streak >= cfg.grow_after and dt < cfg.dt_max:
                 new = min(dt * cfg.growth, cfg.dt_max)
-                self._change(t, dt, new, f"{its} Newton iterations")
-                dt = new
+                self._change(t, dt, new, f"{self.streak} steps of <= {self.easy} Newton iterations")
+                dt, self.streak = new, 0
             self.next_dt = dt   # what a checkpoint written now must resume with
             if on_accept is not None:
                 on_accept(t, dt_try, its, residuals)

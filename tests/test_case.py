@@ -64,7 +64,7 @@ def test_fluidised_bed_loads_with_checks():
     assert (case.mesh.parameters.width, case.mesh.parameters.height) == (0.15, 1.0)
     assert case.initial.bed_height == 0.5 and case.initial.eps_s_bed == 0.55
     assert case.inlet.superficial_velocity == 0.25 and case.inlet.boundary == "inlet"
-    assert case.time.dt == 2e-4 and case.time.end_time == 2.0 and case.time.dt_max == 2e-4
+    assert case.time.dt == 2e-4 and case.time.end_time == 2.0 and case.time.dt_max == 2e-3 and case.time.grow_after == 10
     assert {n: w.model for n, w in case.walls.items()} == {"left_wall": "no_slip", "right_wall": "no_slip"}
     assert case.walls.left_wall.eps_max == 0.62          # derived from particles.eps_max
     assert case.output.folder == os.path.join("results", "fluidised_bed")
@@ -222,7 +222,7 @@ def test_overrides_change_values():
                            "solver.petsc.mat_mumps_icntl_14=200", "mesh.parameters.cell_size=0.01",
                            "physics.gravity=[0, -9.81]", "walls.left_wall.model=yang2017",
                            "initial.eps_s_bed=.5"])
-    assert case.time.dt == 1e-4 and case.time.dt_max == 1e-4 and case.time.dt_min == pytest.approx(1e-7, rel=1e-12)
+    assert case.time.dt == 1e-4 and case.time.dt_max == 2e-3 and case.time.dt_min == pytest.approx(1e-7, rel=1e-12)
     assert case.walls.left_wall.mu == 0.25 and case.walls.left_wall.model == "yang2017"
     assert case.gas.enabled is False and "u_g" not in case.output.fields
     assert case.closures.drag == "wen_yu"

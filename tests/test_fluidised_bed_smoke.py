@@ -1,7 +1,9 @@
 """CI smoke of the bubbling bed (issue 4): cases/fluidised_bed.toml on a coarse mesh (6 x 20 cells
 over the lower 0.5 m, bed 0.25 m) for 0.05 s. It must complete with the solids volume conserved
 (nothing leaves: the net inflow is zero), eps_s in [0, eps_max), Theta_t >= theta_min and finite
-output; 1 and 2 ranks agree over the first 0.01 s. The 2 s run is a benchmark, not a test."""
+output; 1 and 2 ranks agree over the first 0.01 s. The coarse bed also runs through the window
+(0.15-0.25 s) where the solids' grid-scale mode above the bed surface stopped it before the upwind
+viscosity (docs/numerics.md). The 2 s run is a benchmark (benchmarks/bubbling_bed.py), not a test."""
 import json
 import os
 import subprocess
@@ -13,8 +15,7 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE = os.path.join(ROOT, "cases", "fluidised_bed.toml")
 BIN = os.path.dirname(sys.executable)
-COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.5", "initial.bed_height=0.25",
-          "output.every_n_steps=25"]
+COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.5", "initial.bed_height=0.25"]
 
 
 def _run(out, end, ranks=1):
@@ -42,7 +43,7 @@ def test_coarse_bed_runs_conserving_and_within_bounds(tmp_path):
     assert s["status"] == "completed" and abs(s["t_reached"] - 0.05) < 1e-9, s.get("message")
     v0, v1 = s["solids_volume_initial"], s["solids_volume_final"]
     assert abs(v1 - v0) <= 1e-10 * v0 and abs(s["solids_volume_net_inflow"]) <= 1e-10 * v0
-    assert 0.0 <= s["eps_s_min"] and s["eps_s_max"] < 0.62 and s["theta_t_min"] >= 1e-8 * (1 - 1e-9)
+    assert 0.0 <= s["eps_s_min"] and s["eps_s_max"] < 0.62 and s["theta_t_min"] >= 1e-8 * (1 - 1e-5)
     _, f = _final(tmp_path)
     assert all(np.isfinite(fn.x.array).all() for fn in f.values())
     assert f["u_s"].x.array.std() > 0          # the bed moves
@@ -59,6 +60,21 @@ def test_coarse_bed_runs_conserving_and_within_bounds(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     for name in ("strip.png", "history.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_coarse_bed_runs_through_the_first_eruption(tmp_path):
+    """Without discretisation.upwind_viscosity this bed failed at 0.175 s (0.24 s at best with
+    grad-div), the oscillation growing above the surface; with it, it passes 0.3 s."""
+    s = _run(tmp_path, 0.3)
+    assert s["status"] == "completed" and abs(s["t_reached"] - 0.3) < 1e-9, s.get("message")
+    v0 = s["solids_volume_initial"]
+    assert abs(s["solids_volume_final"] - v0) <= 1e-10 * v0
+    # the bound Theta_t >= 1e-8 holds to the case's Newton tolerance (snes_rtol = 1e-6)
+    assert 0.0 <= s["eps_s_min"] and s["eps_s_max"] < 0.62 and s["theta_t_min"] >= 1e-8 * (1 - 1e-5)
+    assert s["rejected_steps"] <= 0.05 * s["steps"]
+    h = s["history"]   # fluidised: the pressure drop carries the bed within a few per cent
+    late = [p / w for t, p, w in zip(h["t"], h["pressure_drop"], h["bed_weight_per_area"]) if t >= 0.1]
+    assert late and max(abs(r - 1) for r in late) < 0.05
 
 
 def test_coarse_bed_one_and_two_ranks_agree(tmp_path):

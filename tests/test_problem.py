@@ -95,3 +95,52 @@ def test_grad_div_term_reduces_the_pointwise_mixture_divergence():
         mix = ufl.div((1 - f["eps_s"]) * f["u_g"] + f["eps_s"] * f["u_s"])
         norms[c] = math.sqrt(fem.assemble_scalar(fem.form(mix * mix * ufl.dx)))
     assert norms[1.0] < 0.95 * norms[0.0], norms     # measured 1.61 against 1.75
+
+
+def test_lagged_friction_takes_the_strain_rate_of_the_previous_step():
+    """discretisation.lagged_friction: Schaeffer's viscosity sees the strain rate of
+    ``u_s_friction`` (the previous step's u_s), the frictional pressure and everything else the
+    current state. At a state equal to the previous one the residual is unchanged; the Jacobian
+    loses the viscosity's derivative."""
+    import math
+
+    import numpy as np
+    from dolfinx.fem.petsc import assign
+    from ufl_eval import DOMAIN, CompiledClosure
+
+    from fem_tfm.problem import closures_of
+
+    case = load_case(os.path.join(ROOT, "cases", "fluidised_bed.toml"), overrides=COARSE)
+    cl, jj = closures_of(case), case.closures.johnson_jackson
+    x = ufl.SpatialCoordinate(DOMAIN)
+
+    def mu_t(eps, theta, now, before):
+        shear = lambda G: ufl.as_vector([G * x[1], 0 * x[0]])  # noqa: E731
+        return [cl.solids({"eps_s": eps, "theta_t": theta, "u_s": shear(now), "u_s_friction": shear(before)}).mu_t,
+                cl.solids({"eps_s": eps, "theta_t": theta, "u_s": shear(before)}).mu_t]
+
+    (lagged, implicit_before), _ = CompiledClosure(mu_t, 4)([0.58, 1e-4, 3.0, 10.0])
+    assert lagged > 0 and math.isclose(lagged, implicit_before, rel_tol=1e-14)
+
+    problems = {}
+    for lag in (False, True):
+        c = load_case(os.path.join(ROOT, "cases", "fluidised_bed.toml"),
+                      overrides=COARSE + [f"discretisation.lagged_friction={str(lag).lower()}"])
+        problems[lag] = TwoFluidProblem(c, case_mesh(c))
+    a, b = problems[False], problems[True]
+    for _ in range(3):                       # a moving, sheared state
+        a.step(2e-4)
+        a.store(2e-4)
+    for u, fn in a.unknowns.items():
+        b.unknowns[u].x.array[:] = fn.x.array
+        b.previous[0][u].x.array[:] = fn.x.array
+    a.store(2e-4)                            # previous = current for both
+    out = {}
+    for lag, pb in problems.items():
+        pb.dt.value = 2e-4
+        assign(list(pb.unknowns.values()), pb.problem.x)
+        pb.problem.solver.computeFunction(pb.problem.x, pb.problem.b)
+        pb.problem.solver.computeJacobian(pb.problem.x, pb.problem.A, pb.problem.A)
+        out[lag] = (pb.problem.b.array.copy(), pb.problem.A.norm())
+    np.testing.assert_allclose(out[True][0], out[False][0], rtol=1e-12, atol=1e-12 * np.abs(out[False][0]).max())
+    assert abs(out[True][1] - out[False][1]) > 1e-9 * out[False][1]

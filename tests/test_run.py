@@ -48,12 +48,14 @@ def test_run_writes_paraview_series_and_summary(tmp_path):
 
 @pytest.mark.parametrize("scheme", ["bdf1", "bdf2"])
 def test_killed_run_resumes_and_ends_where_an_uninterrupted_run_ends(tmp_path, scheme):
-    """Restart from an intermediate checkpoint (as a killed run would) with dt growing (dt_max > dt),
-    so the checkpoint must also carry the step size (and for BDF2 the state before and its step)."""
+    """Restart from an intermediate checkpoint (as a killed run would) with dt growing (dt_max > dt)
+    every third step, so the checkpoint must also carry the step size and the count of easy steps
+    since dt last grew (and for BDF2 the state before and its step)."""
     from fem_tfm.output import list_checkpoints
 
     full, resumed = tmp_path / "full", tmp_path / "resumed"
-    grow = ("--set", "time.dt_max=4e-3", "--set", "output.checkpoint_every=4", "--set", f"time.scheme={scheme}")
+    grow = ("--set", "time.dt_max=4e-3", "--set", "output.checkpoint_every=5", "--set", f"time.scheme={scheme}",
+            "--set", "time.grow_after=3")   # the count of easy steps must travel with the checkpoint too
     _run("--output", str(full), *grow)
     older = list_checkpoints(str(full / "checkpoints"))[-2]        # the one before the end state
     assert int(older.rsplit("_", 1)[1]) < json.loads((full / "summary.json").read_text())["steps"]
@@ -68,3 +70,48 @@ def test_killed_run_resumes_and_ends_where_an_uninterrupted_run_ends(tmp_path, s
     assert s_res["steps"] == s_full["steps"] and s_res["status"] == "completed"
     assert [dt for _, dt in s_res["dt_history"]] == [dt for _, dt in s_full["dt_history"]]
     assert len({dt for _, dt in s_full["dt_history"]}) > 1          # dt did grow
+
+
+def test_output_interval_writes_at_the_first_step_past_each_multiple(tmp_path):
+    """output.interval: an adaptive run writes by simulated time, not by step count, and a restart
+    goes on with the same output times."""
+    import re
+
+    from fem_tfm.output import list_checkpoints
+
+    out = tmp_path / "run"
+    _run("--output", str(out), "--set", "output.interval=0.0025", "--set", "time.dt=7e-4",
+         "--set", "output.checkpoint_every=5")
+    def times_of(xdmf):   # each field has its own time series: the times of one
+        return list(dict.fromkeys(float(t) for t in re.findall(r'<Time Value="([^"]+)"', xdmf.read_text())))
+
+    times = times_of(out / "fields.xdmf")
+    steps = np.arange(1, 16) * 7e-4
+    expected = [0.0] + [steps[steps >= k * 0.0025 * (1 - 1e-9)][0] for k in (1, 2, 3)] + [0.01]
+    np.testing.assert_allclose(times, expected, rtol=1e-9)
+    part, resumed = tmp_path / "part", tmp_path / "resumed"      # a run stopped at 0.005 s, then resumed
+    _run("--output", str(part), "--end-time", "0.005", "--set", "output.interval=0.0025", "--set", "time.dt=7e-4")
+    last = list_checkpoints(str(part / "checkpoints"))[-1]
+    _run("--output", str(resumed), "--restart", last, "--set", "output.interval=0.0025", "--set", "time.dt=7e-4")
+    later = times_of(next(resumed.glob("fields_from_*.xdmf")))
+    np.testing.assert_allclose(later, [0.005, 0.005 + 4 * 7e-4, 0.01], rtol=1e-9)
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_a_failed_newton_solve_says_which_equation_and_where(tmp_path, ranks):
+    """A step whose Newton solve fails is reported with the balance law of the largest residual
+    and the place of its largest entry, the same on 1 and 2 ranks."""
+    cmd = [FEM_TFM, "run", CASE, "--output", str(tmp_path), "--set", "solver.snes_max_it=1",
+           "--set", "time.adaptive=false"]
+    if ranks > 1:
+        cmd = [os.path.join(os.path.dirname(sys.executable), "mpirun"), "-n", str(ranks), *cmd]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["status"] == "failed" and s["rejected_steps"] == 1, r.stdout[-2000:]
+    import re
+
+    m = re.search(r"SNES diverged \(reason -5\) after 1 iterations, largest residual in the (\w+) equation "
+                  r"\((\d+) % of the norm\), at \(([-\d.e]+), ([-\d.e]+)\)", s["message"])
+    assert m, s["message"]
+    assert m.group(1) in ("eps_s", "u_s", "theta_t", "theta_r") and 0 < int(m.group(2)) <= 100
+    assert 0 <= float(m.group(3)) <= 0.02 and 0 <= float(m.group(4)) <= 0.04   # inside the box

@@ -1,0 +1,139 @@
+"""The bubbling bed over seconds of physical time (issue 4): run, pictures, bubbles, checks.
+
+What it does. Runs ``cases/fluidised_bed.toml`` (``--case``) on ``--ranks`` MPI ranks to
+``--end-time`` at the mesh ``--cell-size``, resuming from the last checkpoint of an earlier
+run in the same folder when ``--resume`` is given (a killed benchmark loses nothing). Then it
+draws the eps_s strip over the bubbling period (``--strip-from`` to the end; of the last run
+segment's field series when the run was resumed) and the bed history,
+finds the bubbles in every snapshot (fem_tfm.bubbles: connected cells with eps_s < 0.2 not
+connected to the freeboard) and writes ``DIR/bubbling_bed.json``:
+
+- the run: status, time reached, wall seconds and seconds per simulated second, steps, rejected
+  steps, Newton iterations, dt (min, median, max) and the time split, dofs, ranks, load;
+- the acceptance checks: eps_s within [0, eps_max), Theta_t > 0, the solids volume balance (the
+  net inflow is zero), and the pressure drop against the bed weight per area once fluidised
+  (t >= ``--fluidised-after``: mean and largest deviation);
+- the bubbles: snapshots with a bubble, the most at once, the mean equivalent diameter and the
+  median rise velocity.
+
+    .venv/bin/python benchmarks/bubbling_bed.py [--ranks 2] [--cell-size 0.02] [--end-time 2]
+        [--out benchmarks/results/bubbling_bed] [--resume] [--set KEY=VALUE ...]
+
+The summary.json of the run keeps the full dt history and the rejected steps with their reasons.
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+VENV_BIN = REPO / ".venv" / "bin"
+
+
+def run(case, out, ranks, cell_size, end_time, overrides, resume):
+    """fem-tfm run under the venv's mpirun; returns the process's exit status."""
+    command = [str(VENV_BIN / "fem-tfm"), "run", str(case), "--output", str(out), "--end-time", f"{end_time:g}",
+               "--set", f"mesh.parameters.cell_size={cell_size:g}"]
+    for o in overrides:
+        command += ["--set", o]
+    if resume:
+        from fem_tfm.output import list_checkpoints
+
+        found = list_checkpoints(str(out / "checkpoints"))
+        if found:
+            command += ["--restart", found[-1]]
+    if ranks > 1:
+        command = [str(VENV_BIN / "mpirun"), "-n", str(ranks), *command]
+    env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
+           "XDG_CACHE_HOME": os.environ.get("XDG_CACHE_HOME", str(REPO / ".cache"))}
+    print(" ".join(command), flush=True)
+    return subprocess.run(command, cwd=REPO, env=env).returncode
+
+
+def report(out, strip_from, fluidised_after, eps_max):
+    """The checks and the bubble statistics of a finished (or stopped) run in ``out``."""
+    from fem_tfm.bubbles import bubble_statistics
+    from fem_tfm.plots import bed_history, snapshot_strip
+
+    s = json.loads((out / "summary.json").read_text())
+    dts = [dt for _, dt in s.get("dt_history", [])]
+    h = s.get("history") or {}
+    ratios = [p / w for t, p, w in zip(h.get("t", []), h.get("pressure_drop", []), h.get("bed_weight_per_area", []))
+              if t >= fluidised_after and w]
+    wall, t = s["wall_time_s"], s["t_reached"]
+    result = {
+        "status": s["status"], "message": s.get("message"), "t_reached": t, "ranks": s["ranks"], "dofs": s["dofs"],
+        "wall_time_s": wall, "wall_s_per_simulated_s": wall / t if t else None, "steps": s["steps"],
+        "rejected_steps": s["rejected_steps"], "restarts": s.get("restarts"),
+        "newton_iterations_mean": s["newton_iterations_mean"], "newton_iterations_max": s["newton_iterations_max"],
+        "dt_min": min(dts, default=None), "dt_median": statistics.median(dts) if dts else None,
+        "dt_max": max(dts, default=None),
+        "time_split_s": {k: s.get(f"{k}_time_s") for k in ("assembly", "solve", "output", "checkpoint", "jit")},
+        "checks": {
+            "eps_s_range": [s["eps_s_min"], s["eps_s_max"]],
+            "eps_s_within_bounds": s["eps_s_min"] >= 0.0 and s["eps_s_max"] < eps_max,
+            "theta_t_min": s["theta_t_min"], "theta_t_positive": s["theta_t_min"] > 0,
+            "solids_volume_balance_error_relative": s.get("solids_volume_balance_error_relative"),
+            "solids_net_inflow": s.get("solids_volume_net_inflow"),
+            "pressure_drop_over_weight_after": fluidised_after,
+            "pressure_drop_over_weight_mean": statistics.fmean(ratios) if ratios else None,
+            "pressure_drop_over_weight_max_deviation": max((abs(r - 1) for r in ratios), default=None),
+        },
+    }
+    # the field series of the last run segment (a resumed run writes fields_from_STEP.xdmf)
+    series = max(out.glob("fields*.xdmf"), key=lambda p: p.stat().st_mtime).stem
+    result["bubbles"] = bubble_statistics(str(out), t_min=strip_from, basename=series)
+    result["pictures"] = [snapshot_strip(str(out), "eps_s", 10, t_range=(strip_from, None),
+                                         out=str(out / "strip.png"), basename=series), bed_history(str(out))]
+    return result
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--case", type=Path, default=REPO / "cases" / "fluidised_bed.toml")
+    ap.add_argument("--ranks", type=int, default=2)
+    ap.add_argument("--cell-size", type=float, default=0.02, help="mesh cell size (m); the peer's is 0.005")
+    ap.add_argument("--end-time", type=float, default=2.0)
+    ap.add_argument("--strip-from", type=float, default=1.0, help="first time of the strip and the bubble count")
+    ap.add_argument("--fluidised-after", type=float, default=0.5, help="pressure-drop check from this time (s)")
+    ap.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "bubbling_bed")
+    ap.add_argument("--resume", action="store_true", help="continue from the folder's last checkpoint")
+    ap.add_argument("--report-only", action="store_true", help="analyse the folder's run without running")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a case value")
+    args = ap.parse_args()
+    if args.ranks < 1 or args.cell_size <= 0 or args.end_time <= 0:
+        ap.error("--ranks must be >= 1, --cell-size and --end-time > 0")
+    out = args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    load = os.getloadavg()
+    t0 = time.perf_counter()
+    rc = 0 if args.report_only else run(args.case, out, args.ranks, args.cell_size, args.end_time, args.set,
+                                        args.resume)
+    from fem_tfm.case import load_case
+
+    eps_max = load_case(str(out / "case.toml")).particles.eps_max
+    result = {"benchmark": "bubbling_bed", "case": str(args.case), "cell_size_m": args.cell_size,
+              "end_time": args.end_time, "exit_status": rc, "process_wall_s": time.perf_counter() - t0,
+              "load_start": load, "load_end": os.getloadavg(), "nproc": os.cpu_count(),
+              **report(out, args.strip_from, args.fluidised_after, eps_max)}
+    (out / "bubbling_bed.json").write_text(json.dumps(result, indent=1) + "\n")
+    c, b = result["checks"], result.get("bubbles") or {}
+    print(f"{result['status']} at t = {result['t_reached']:g} s in {result['wall_time_s']:.0f} s "
+          f"({result['wall_s_per_simulated_s'] or 0:.0f} s per simulated s); {result['steps']} steps, "
+          f"{result['rejected_steps']} rejected; eps_s in [{c['eps_s_range'][0]:.3g}, {c['eps_s_range'][1]:.3g}], "
+          f"Theta_t >= {c['theta_t_min']:.3g}; pressure drop / weight after {args.fluidised_after:g} s: mean "
+          f"{c['pressure_drop_over_weight_mean'] or float('nan'):.3f}, max deviation "
+          f"{c['pressure_drop_over_weight_max_deviation'] or float('nan'):.3f}; bubbles in "
+          f"{b.get('snapshots_with_bubbles')} of {b.get('snapshots')} snapshots (at most {b.get('max_bubbles')}); "
+          f"written {out / 'bubbling_bed.json'}")
+    return 0 if result["status"] == "completed" else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

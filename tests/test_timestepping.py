@@ -1,0 +1,62 @@
+"""The adaptive step controller (fem_tfm.timestepping.TimeStepper) on a fake problem whose Newton
+solve fails above a known step: cut on failure, grow only after ``grow_after`` easy steps."""
+from types import SimpleNamespace
+
+import numpy as np
+from mpi4py import MPI
+
+from fem_tfm.solvers import SolveError
+from fem_tfm.timestepping import TimeStepper
+
+
+class StepLimitedProblem:
+    """Converges in 2 Newton iterations for dt <= dt_fail, fails above it."""
+
+    def __init__(self, dt_fail):
+        self.dt_fail = dt_fail
+        self.fields = {"eps_s": SimpleNamespace(x=SimpleNamespace(array=np.zeros(3)))}
+        self.case = SimpleNamespace(particles=SimpleNamespace(eps_max=0.6))
+        self.domain = SimpleNamespace(comm=MPI.COMM_SELF)
+        self.tries = []
+
+    def step(self, dt):
+        self.tries.append(dt)
+        if dt > self.dt_fail:
+            raise SolveError("SNES diverged (reason -6)")
+        return 2, [1.0, 1e-9]
+
+    def store(self, dt):
+        pass
+
+    def restore(self):
+        pass
+
+
+def _config(grow_after):
+    return SimpleNamespace(dt=1.0, dt_max=8.0, dt_min=1e-3, growth=2.0, cut=0.5, adaptive=True,
+                           end_time=200.0, grow_after=grow_after)
+
+
+def _run(grow_after):
+    pb = StepLimitedProblem(dt_fail=3.0)
+    stepper = TimeStepper(pb, cfg=_config(grow_after), log=lambda *a: None)
+    status, t = stepper.run(0.0)
+    return pb, stepper, status, t
+
+
+def test_every_easy_step_grows_dt_with_grow_after_1():
+    pb, stepper, status, t = _run(1)
+    assert status == "completed" and t == 200.0
+    assert pb.tries[:3] == [1.0, 2.0, 4.0]          # 4 fails, cut to 2
+    # after each failure dt climbs straight back to the failing step: a failure every other step
+    assert stepper.record.rejected > 0.4 * stepper.record.steps
+
+
+def test_grow_after_waits_for_that_many_easy_steps_after_a_failure():
+    pb, stepper, status, t = _run(10)
+    assert status == "completed" and t == 200.0
+    # 10 steps at 1, 10 at 2, one failed try at 4, then 2 again: ten steps between growths
+    assert pb.tries[:21] == [1.0] * 10 + [2.0] * 10 + [4.0]
+    assert pb.tries[21:31] == [2.0] * 10
+    assert stepper.record.rejected < 0.1 * stepper.record.steps
+    assert stepper.streak < 10
