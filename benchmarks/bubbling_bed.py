@@ -59,6 +59,7 @@ def report(out, strip_from, fluidised_after, eps_max):
     """The checks and the bubble statistics of a finished (or stopped) run in ``out``."""
     from fem_tfm.bubbles import bubble_statistics
     from fem_tfm.plots import bed_history, snapshot_strip
+    from fem_tfm.timestepping import EPS_TOLERANCE
 
     s = json.loads((out / "summary.json").read_text())
     dts = [dt for _, dt in s.get("dt_history", [])]
@@ -76,7 +77,8 @@ def report(out, strip_from, fluidised_after, eps_max):
         "time_split_s": {k: s.get(f"{k}_time_s") for k in ("assembly", "solve", "output", "checkpoint", "jit")},
         "checks": {
             "eps_s_range": [s["eps_s_min"], s["eps_s_max"]],
-            "eps_s_within_bounds": s["eps_s_min"] >= 0.0 and s["eps_s_max"] < eps_max,
+            # round-off below 0 is allowed as the stepper allows it (timestepping.EPS_TOLERANCE)
+            "eps_s_within_bounds": s["eps_s_min"] >= -EPS_TOLERANCE and s["eps_s_max"] < eps_max,
             "theta_t_min": s["theta_t_min"], "theta_t_positive": s["theta_t_min"] > 0,
             "solids_volume_balance_error_relative": s.get("solids_volume_balance_error_relative"),
             "solids_net_inflow": s.get("solids_volume_net_inflow"),

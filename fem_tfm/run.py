@@ -139,9 +139,11 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
 
     def on_reject(t_at, dt, why):
         summary.record_step(t_at, dt, False, reason=why)
+        summary.write(folder)   # a run killed while it struggles still says why
 
     stepper = TimeStepper(problem, cfg=pseudo, log=say)
     stepper.streak = streak
+    summary.write(folder)       # "running" from the start, before the first output
     status, t = stepper.run(t, end_time, dt=dt, on_accept=on_accept, on_reject=on_reject,
                             stop=steady_reached if steady else None)
     if t > writer.times[-1]:

@@ -115,3 +115,22 @@ def test_a_failed_newton_solve_says_which_equation_and_where(tmp_path, ranks):
     assert m, s["message"]
     assert m.group(1) in ("eps_s", "u_s", "theta_t", "theta_r") and 0 < int(m.group(2)) <= 100
     assert 0 <= float(m.group(3)) <= 0.02 and 0 <= float(m.group(4)) <= 0.04   # inside the box
+
+
+def test_a_run_killed_before_its_first_output_leaves_a_summary(tmp_path):
+    """summary.json is written before the first step ("running") and after every rejected step,
+    so a run killed early still says where it was."""
+    import time
+
+    proc = subprocess.Popen([FEM_TFM, "run", CASE, "--output", str(tmp_path), "--set", "time.end_time=10",
+                             "--set", "output.every_n_steps=100000"], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 240
+        while not (tmp_path / "summary.json").exists() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+    finally:
+        proc.kill()
+        proc.wait()
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["status"] == "running" and s["dofs"] > 0 and s["t_reached"] < 10
