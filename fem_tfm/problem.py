@@ -151,20 +151,22 @@ class TwoFluidProblem:
         eps_rho = fc["eps_s"] * rho_s
         F = (continuity.time_derivative(f["eps_s"], old["eps_s"], v["eps_s"], dt, dx)
              + continuity.upwind_flux(f["eps_s"], f["u_s"], v["eps_s"], self.n, self.dS, self.ds))
-        nu_dilute = (self.case.discretisation.dilute_viscosity * rho_s * fc["eps_s"]
-                     * ufl.exp(-fc["eps_s"] / 0.01))   # only where eps_s ~ 0 (numerics-lessons.md run E)
+        # artificial solids viscosity: the freeboard's, only where eps_s ~ 0 (numerics-lessons.md
+        # run E), and the first-order upwind-like c h |u_s| eps_s rho_s (docs/numerics.md, bed item 2)
+        mu_artificial = (self.case.discretisation.dilute_viscosity * rho_s * fc["eps_s"]
+                         * ufl.exp(-fc["eps_s"] / 0.01))
         c_up = self.case.discretisation.upwind_viscosity
-        if c_up:   # first-order upwind-like viscosity c h |u_s| (docs/numerics.md)
-            nu_dilute = nu_dilute + (c_up * ufl.CellDiameter(self.domain) * eps_rho
-                                     * ufl.sqrt(ufl.dot(f["u_s"], f["u_s"]) + 1e-6))
+        if c_up:
+            mu_artificial = mu_artificial + (c_up * ufl.CellDiameter(self.domain) * eps_rho
+                                             * ufl.sqrt(ufl.dot(f["u_s"], f["u_s"]) + 1e-6))
         F += (sm.time_derivative(eps_rho, f["u_s"], old["u_s"], v["u_s"], dt, dx)
               + eq.solids_momentum_interior(cl, fc, v["u_s"], dx)
-              + nu_dilute * ufl.inner(ufl.grad(f["u_s"]), ufl.grad(v["u_s"])) * dx)
+              + mu_artificial * ufl.inner(ufl.grad(f["u_s"]), ufl.grad(v["u_s"])) * dx)
         for which in [k for k in ("theta_t", "theta_r") if k in f]:
             F += (ge.time_derivative(eps_rho, f[which], old[which], v[which], dt, dx)
                   + eq.energy_interior(cl, which, fc, v[which], dx)[0])
-        # the dilute viscosity's work heats Theta_t like any stress work (energy stays consistent)
-        F += ge.stress_work(nu_dilute * ufl.grad(f["u_s"]), f["u_s"], v["theta_t"], dx)
+        # the artificial viscosity's work heats Theta_t like any stress work (energy stays consistent)
+        F += ge.stress_work(mu_artificial * ufl.grad(f["u_s"]), f["u_s"], v["theta_t"], dx)
         if self.gas:
             eps_g = 1 - f["eps_s"]
             # boundary eps_s as the upwind continuity flux sees it: 0 where solids would flow in,
@@ -334,7 +336,7 @@ class TwoFluidProblem:
         comm = self.domain.comm
         unknowns = list(self.unknowns.values())
         local = []
-        for (a, e), (k, fn) in zip(owned_ranges(unknowns), self.fields.items()):
+        for a, e in owned_ranges(unknowns):   # the blocks in the order of self.fields
             part = r[a:e]
             i = int(np.argmax(np.abs(part))) if part.size else -1
             local.append((float(part @ part), abs(float(part[i])) if part.size else -1.0, i))
