@@ -14,7 +14,7 @@ connected to the freeboard) and writes ``DIR/bubbling_bed.json``:
   net inflow is zero), and the pressure drop against the bed weight per area once fluidised
   (t >= ``--fluidised-after``: mean and largest deviation);
 - the bubbles: snapshots with a bubble, the most at once, the mean equivalent diameter and the
-  median rise velocity.
+  mean and median rise velocity over 0.03 s.
 
     .venv/bin/python benchmarks/bubbling_bed.py [--ranks 2] [--cell-size 0.02] [--end-time 2]
         [--out benchmarks/results/bubbling_bed] [--resume] [--set KEY=VALUE ...]
@@ -31,7 +31,6 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
 VENV_BIN = REPO / ".venv" / "bin"
 
 

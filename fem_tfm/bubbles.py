@@ -1,6 +1,6 @@
 """Bubbles of a bed run, from its output folder: where they are, how big, how fast they rise.
 
-A bubble in a snapshot is a connected set of cells (sharing an edge, or a face in 3-D) whose
+A bubble in a snapshot of a 2-D run is a connected set of cells (sharing an edge) whose
 eps_s is below ``threshold`` and which is not connected to the freeboard, the low-eps_s region
 that touches the top of the domain. A bubble that reaches the bed surface joins the freeboard
 and is gone: that is its eruption. Reads fields.xdmf/fields.h5 like fem_tfm.plots, so it works on
@@ -12,6 +12,7 @@ any finished or killed run without dolfinx.
 import os
 
 import numpy as np
+
 
 def _shoelace(polygon):
     px, py = polygon[..., 0], polygon[..., 1]

@@ -142,7 +142,11 @@ def main(argv=None):
         if args.command == "plot":
             from .plots import bed_history, snapshot_strip
 
-            print(snapshot_strip(args.folder, args.field, args.count, t_range=(args.t_from, args.t_to)))
+            try:
+                print(snapshot_strip(args.folder, args.field, args.count, t_range=(args.t_from, args.t_to)))
+            except ValueError as err:    # no such field, or no snapshot in --from/--to
+                print(f"fem-tfm: error: {err}", file=sys.stderr)
+                return 2
             try:
                 print(bed_history(args.folder))
             except ValueError as err:

@@ -60,6 +60,10 @@ def test_coarse_bed_runs_conserving_and_within_bounds(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     for name in ("strip.png", "history.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # a time window past the run is a clear error, not a traceback
+    r = subprocess.run([os.path.join(BIN, "fem-tfm"), "plot", str(tmp_path), "--from", "1.0"], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 2 and "no 'eps_s' snapshot" in r.stderr and "[1, inf]" in r.stderr, r.stderr[-2000:]
 
 
 def test_coarse_bed_runs_through_the_first_eruption(tmp_path):
