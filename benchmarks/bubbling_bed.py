@@ -1,7 +1,7 @@
 """The bubbling bed over seconds of physical time (issue 4): run, pictures, bubbles, checks.
 
 What it does. Runs ``cases/fluidised_bed.toml`` (``--case``) on ``--ranks`` MPI ranks to
-``--end-time`` at the mesh ``--cell-size``, resuming from the last checkpoint of an earlier
+``--end-time`` at the case's mesh (or at ``--cell-size``), resuming from the last checkpoint of an earlier
 run in the same folder when ``--resume`` is given (a killed benchmark loses nothing). Then it
 draws the eps_s strip over the bubbling period (``--strip-from`` to the end; of the last run
 segment's field series when the run was resumed) and the bed history,
@@ -36,8 +36,9 @@ VENV_BIN = REPO / ".venv" / "bin"
 
 def run(case, out, ranks, cell_size, end_time, overrides, resume):
     """fem-tfm run under the venv's mpirun; returns the process's exit status."""
-    command = [str(VENV_BIN / "fem-tfm"), "run", str(case), "--output", str(out), "--end-time", f"{end_time:g}",
-               "--set", f"mesh.parameters.cell_size={cell_size:g}"]
+    command = [str(VENV_BIN / "fem-tfm"), "run", str(case), "--output", str(out), "--end-time", f"{end_time:g}"]
+    if cell_size is not None:
+        command += ["--set", f"mesh.parameters.cell_size={cell_size:g}"]
     for o in overrides:
         command += ["--set", o]
     if resume:
@@ -99,7 +100,7 @@ def main():
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", type=Path, default=REPO / "cases" / "fluidised_bed.toml")
     ap.add_argument("--ranks", type=int, default=2)
-    ap.add_argument("--cell-size", type=float, default=0.02, help="mesh cell size (m); the peer's is 0.005")
+    ap.add_argument("--cell-size", type=float, help="mesh cell size (m; default: the case's); the peer's is 0.005")
     ap.add_argument("--end-time", type=float, default=2.0)
     ap.add_argument("--strip-from", type=float, default=1.0, help="first time of the strip and the bubble count")
     ap.add_argument("--fluidised-after", type=float, default=0.5, help="pressure-drop check from this time (s)")
@@ -108,7 +109,7 @@ def main():
     ap.add_argument("--report-only", action="store_true", help="analyse the folder's run without running")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a case value")
     args = ap.parse_args()
-    if args.ranks < 1 or args.cell_size <= 0 or args.end_time <= 0:
+    if args.ranks < 1 or (args.cell_size is not None and args.cell_size <= 0) or args.end_time <= 0:
         ap.error("--ranks must be >= 1, --cell-size and --end-time > 0")
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -118,11 +119,11 @@ def main():
                                         args.resume)
     from fem_tfm.case import load_case
 
-    eps_max = load_case(str(out / "case.toml")).particles.eps_max
-    result = {"benchmark": "bubbling_bed", "case": str(args.case), "cell_size_m": args.cell_size,
+    ran = load_case(str(out / "case.toml"))
+    result = {"benchmark": "bubbling_bed", "case": str(args.case), "cell_size_m": ran.mesh.parameters.cell_size,
               "end_time": args.end_time, "exit_status": rc, "process_wall_s": time.perf_counter() - t0,
               "load_start": load, "load_end": os.getloadavg(), "nproc": os.cpu_count(),
-              **report(out, args.strip_from, args.fluidised_after, eps_max)}
+              **report(out, args.strip_from, args.fluidised_after, ran.particles.eps_max)}
     (out / "bubbling_bed.json").write_text(json.dumps(result, indent=1) + "\n")
     c, b = result["checks"], result.get("bubbles") or {}
     print(f"{result['status']} at t = {result['t_reached']:g} s in {result['wall_time_s']:.0f} s "

@@ -370,9 +370,11 @@ SCHEMA = (
             lo=1.0, lo_open=True),
         Key("cut", "real", 0.5, "", "factor applied to dt after a failed step (down to dt_min)",
             lo=0.0, hi=1.0, lo_open=True, hi_open=True),
-        Key("grow_after", "integer", 1, "", "dt grows after this many consecutive easy steps (at most 3 "
-            "Newton iterations each); a failed step resets the count, so a larger value keeps dt "
-            "from climbing straight back to the step that just failed", lo=1),
+        Key("easy_iterations", "integer", 3, "", "a step is easy when Newton converged in at most this "
+            "many iterations: only easy steps let dt grow", lo=1),
+        Key("grow_after", "integer", 1, "", "dt grows after this many consecutive easy steps; a failed "
+            "step resets the count, so a larger value keeps dt from climbing straight back to the step "
+            "that just failed", lo=1),
     )),
     Section("steady", "Pseudo-transient continuation to a steady state (with `physics.steady = true`): "
             "implicit Euler in a pseudo-time whose step grows geometrically (cut on a failed step) "

@@ -15,7 +15,6 @@ from mpi4py import MPI
 from .solvers import SolveError
 
 EPS_TOLERANCE = 1e-8
-EASY_STEP = 3      # Newton iterations at or below which dt grows
 
 
 @dataclass
@@ -91,7 +90,7 @@ class TimeStepper:
 
     def __init__(self, problem, cfg=None, log=print):
         self.problem, self.cfg, self.log = problem, cfg or problem.case.time, log
-        self.easy = getattr(self.cfg, "easy_iterations", EASY_STEP)
+        self.easy = self.cfg.easy_iterations
         self.record = StepLog()
         self.next_dt = self.cfg.dt
         self.streak = 0    # easy steps since dt last changed or a step failed (checkpointed)

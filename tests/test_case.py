@@ -60,11 +60,12 @@ def test_fluidised_bed_loads_with_checks():
     case = load_case(BED)
     assert case.particles.d == 300e-6 and case.particles.rho_s == 2500.0 and case.particles.e_p == 0.8
     assert case.particles.eps_max == 0.62
-    assert case.mesh.parameters.cell_size == 0.005 and case.mesh.parameters.structured is True
+    assert case.mesh.parameters.cell_size == 0.015 and case.mesh.parameters.structured is True
     assert (case.mesh.parameters.width, case.mesh.parameters.height) == (0.15, 1.0)
     assert case.initial.bed_height == 0.5 and case.initial.eps_s_bed == 0.55
     assert case.inlet.superficial_velocity == 0.25 and case.inlet.boundary == "inlet"
     assert case.time.dt == 2e-4 and case.time.end_time == 2.0 and case.time.dt_max == 2e-3 and case.time.grow_after == 10
+    assert case.time.easy_iterations == 5
     assert {n: w.model for n, w in case.walls.items()} == {"left_wall": "no_slip", "right_wall": "no_slip"}
     assert case.walls.left_wall.eps_max == 0.62          # derived from particles.eps_max
     assert case.output.folder == os.path.join("results", "fluidised_bed")
