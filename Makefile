@@ -36,7 +36,7 @@ clean:
 peers:
 	tools/install-peers
 
-# make bed [BED_ARGS="--ranks 2 --cell-size 0.02 --end-time 2"]: the bubbling bed over 2 s (benchmarks/README.md)
+# make bed [BED_ARGS="--ranks 1 --cell-size 0.02 --end-time 2"]: the bubbling bed over 2 s (benchmarks/README.md)
 .PHONY: bed
 bed: venv
 	$(PY) benchmarks/bubbling_bed.py $(BED_ARGS)

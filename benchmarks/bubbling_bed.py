@@ -16,7 +16,7 @@ connected to the freeboard) and writes ``DIR/bubbling_bed.json``:
 - the bubbles: snapshots with a bubble, the most at once, the mean equivalent diameter and the
   mean and median rise velocity over 0.03 s.
 
-    .venv/bin/python benchmarks/bubbling_bed.py [--ranks 2] [--cell-size 0.02] [--end-time 2]
+    .venv/bin/python benchmarks/bubbling_bed.py [--ranks 2] [--cell-size 0.015] [--end-time 2]
         [--out benchmarks/results/bubbling_bed] [--resume] [--set KEY=VALUE ...]
 
 The summary.json of the run keeps the full dt history and the rejected steps with their reasons.
