@@ -1,8 +1,8 @@
 """The bubbling bed over seconds of physical time (issue 4): run, pictures, bubbles, checks.
 
 What it does. Runs ``cases/fluidised_bed.toml`` (``--case``) on ``--ranks`` MPI ranks to
-``--end-time`` at the case's mesh (or at ``--cell-size``), resuming from the last checkpoint of an earlier
-run in the same folder when ``--resume`` is given (a killed benchmark loses nothing). Then it
+``--end-time`` on the case's mesh (or at ``--cell-size``), resuming from the last checkpoint of
+an earlier run in the same folder when ``--resume`` is given (a killed benchmark loses nothing). Then it
 draws the eps_s strip over the bubbling period (``--strip-from`` to the end; of the last run
 segment's field series when the run was resumed) and the bed history,
 finds the bubbles in every snapshot (fem_tfm.bubbles: connected cells with eps_s < 0.2 not
