@@ -205,6 +205,14 @@ def _initial_rule(values, data, ctx):
         raise InputError("initial.eps_s_bed", MISSING, "a value with initial.bed_height")
 
 
+def _noise_rule(values, data, ctx):
+    eps = max(v for v in (values["eps_s"], values["eps_s_bed"], values["eps_s_freeboard"]) if v is not None)
+    eps_max, a = data["particles"]["eps_max"], values["eps_s_noise"]
+    if eps > 0 and eps * (1 + a) >= eps_max:
+        raise InputError("initial.eps_s_noise", a, f"below {eps_max / eps - 1:.4g}, so that eps_s = {eps:g} "
+                         f"perturbed by it stays below particles.eps_max = {eps_max:g}")
+
+
 #: the primary fields of a run; u_g, p_g only with gas, theta_r only with rough kinetic theory
 FIELDS = ("eps_s", "u_s", "theta_t", "theta_r", "u_g", "p_g")
 
@@ -351,11 +359,17 @@ SCHEMA = (
         Key("eps_s_freeboard", "real", Derived("0 with bed_height", lambda d, c: 0.0 if
             d["initial"]["bed_height"] is not None else None), "", "solids volume fraction above the "
             "layer", lo=0.0, hi="particles.eps_max", hi_open=True),
+        Key("eps_s_noise", "real", 0.0, "", "relative amplitude a of a perturbation of that eps_s: "
+            "eps_s (1 + a r), r in [-1, 1) a pseudo-random function of the cell centre (the same on any "
+            "number of ranks); it breaks the mirror symmetry of a symmetric bed; 0: none", lo=0.0, hi=1.0,
+            hi_open=True),
+        Key("noise_seed", "integer", 0, "", "seed of that perturbation", lo=0),
         Key("theta_t", "real", 1e-4, "m^2/s^2", "translational granular temperature", lo=0.0, lo_open=True),
         Key("theta_r", "real", 1e-4, "m^2/s^2", "rotational granular temperature (rough kinetic theory)",
             lo=0.0, lo_open=True),
     ), rules=(Rule("either `eps_s`, or `bed_height` with `eps_s_bed` (and optionally `eps_s_freeboard`)",
-                   _initial_rule),)),
+                   _initial_rule),
+              Rule("the perturbed eps_s (1 + eps_s_noise) stays below particles.eps_max", _noise_rule))),
     Section("time", "Time stepping (not needed with `physics.steady = true`).", (
         Key("scheme", "choice", "bdf1", doc="bdf1 (implicit Euler) or bdf2", choices=("bdf1", "bdf2")),
         Key("dt", "real", None, "s", "time step (the first, and the largest unless dt_max is set)",

@@ -35,6 +35,21 @@ ELEMENTS = {"eps_s": ("DG", 0, False), "u_s": ("Lagrange", 2, True), "theta_t": 
             "theta_r": ("Lagrange", 1, False), "u_g": ("Lagrange", 2, True), "p": ("Lagrange", 1, False)}
 
 
+def point_noise(x, seed):
+    """Pseudo-random values in [-1, 1), one per point of x (shape (3, n)): a splitmix64 hash of the
+    seed and the coordinates rounded to 1 nm, so the value of a cell centre does not depend on the
+    partition or the numbering."""
+    def mix(z):
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        return z ^ (z >> np.uint64(31))
+
+    h = mix(np.full(x.shape[1], np.uint64(seed) + np.uint64(0x9E3779B97F4A7C15)))
+    for c in np.round(np.asarray(x) * 1e9).astype(np.int64).view(np.uint64):
+        h = mix(h ^ c)
+    return (h >> np.uint64(11)).astype(np.float64) * 2.0 ** -52 - 1.0
+
+
 def closures_of(case):
     """The Closures a case selects (kinetic theory, g0, drag, friction)."""
     props = particle_properties(case)
@@ -242,8 +257,10 @@ class TwoFluidProblem:
 
         def eps0(x):
             if ini.eps_s is not None:
-                return np.full(x.shape[1], ini.eps_s)
-            return np.where(x[gdim - 1] <= ini.bed_height, ini.eps_s_bed, ini.eps_s_freeboard)
+                eps = np.full(x.shape[1], ini.eps_s)
+            else:
+                eps = np.where(x[gdim - 1] <= ini.bed_height, ini.eps_s_bed, ini.eps_s_freeboard)
+            return eps * (1.0 + ini.eps_s_noise * point_noise(x, ini.noise_seed)) if ini.eps_s_noise else eps
 
         f = self.fields
         f["eps_s"].interpolate(eps0)

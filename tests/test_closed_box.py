@@ -41,6 +41,19 @@ def _run_with(tmp_path, ranks, *overrides):
     return json.loads(out.read_text())
 
 
+def test_initial_noise_is_the_same_on_two_ranks_and_breaks_the_uniform_state(tmp_path):
+    """initial.eps_s_noise = 0.1 on the uniform box (eps_s = 0.3): the perturbed initial volume is the
+    same on 1 and 2 ranks (the noise is a function of the cell centre), differs from the uniform one,
+    and so do the final fields."""
+    uniform = _run(tmp_path, 1)
+    one, two = (_run_with(tmp_path, r, "initial.eps_s_noise=0.1") for r in (1, 2))
+    assert abs(one["volume_initial"] - two["volume_initial"]) <= 1e-14 * one["volume_initial"]
+    assert 1e-5 < abs(one["volume_initial"] / uniform["volume_initial"] - 1) < 0.1 / 3
+    assert one["norms"]["eps_s"] > uniform["norms"]["eps_s"] * (1 + 1e-4)   # E[(1 + a r)^2] = 1 + a^2/3
+    for k, v in one["norms"].items():
+        assert abs(v - two["norms"][k]) <= 1e-8 * max(abs(v), 1e-300), k
+
+
 @pytest.mark.parametrize("preset,ranks", [("gamg", 1), ("fieldsplit", 1), ("fieldsplit", 2)])
 def test_iterative_presets_reach_the_direct_solution(tmp_path, preset, ranks):
     """Newton-Krylov with GAMG or with a field split (its index sets built per rank) ends where
