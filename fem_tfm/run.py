@@ -101,7 +101,12 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
         record_history(t)
 
     interval = case.output.interval
-    state["next_output"] = (math.floor(t / interval * (1 + 1e-9)) + 1) * interval if interval else None
+
+    def next_output_after(t_now):
+        """The first multiple of output.interval after t_now (t_now itself counts as reached)."""
+        return (math.floor(t_now / interval * (1 + 1e-9)) + 1) * interval
+
+    state["next_output"] = next_output_after(t) if interval else None
 
     def output_due(t_new):
         """Fields are written every output.interval of time, or every output.every_n_steps steps."""
@@ -109,7 +114,7 @@ def run_case(path, overrides=(), output=None, end_time=None, restart=None, log=p
             return state["step"] % case.output.every_n_steps == 0
         if t_new < state["next_output"] * (1 - 1e-9):
             return False
-        state["next_output"] = (math.floor(t_new / interval * (1 + 1e-9)) + 1) * interval
+        state["next_output"] = next_output_after(t_new)
         return True
 
     def on_accept(t_new, dt, its, residuals):

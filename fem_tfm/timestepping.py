@@ -90,7 +90,6 @@ class TimeStepper:
 
     def __init__(self, problem, cfg=None, log=print):
         self.problem, self.cfg, self.log = problem, cfg or problem.case.time, log
-        self.easy = self.cfg.easy_iterations
         self.record = StepLog()
         self.next_dt = self.cfg.dt
         self.streak = 0    # easy steps since dt last changed or a step failed (checkpointed)
@@ -131,10 +130,10 @@ class TimeStepper:
             rec.steps += 1
             rec.iterations.append(its)
             rec.dt_history.append([t, dt_try])
-            self.streak = self.streak + 1 if its <= self.easy else 0
+            self.streak = self.streak + 1 if its <= cfg.easy_iterations else 0
             if cfg.adaptive and self.streak >= cfg.grow_after and dt < cfg.dt_max:
                 new = min(dt * cfg.growth, cfg.dt_max)
-                self._change(t, dt, new, f"{self.streak} steps of <= {self.easy} Newton iterations")
+                self._change(t, dt, new, f"{self.streak} steps of <= {cfg.easy_iterations} Newton iterations")
                 dt, self.streak = new, 0
             self.next_dt = dt   # what a checkpoint written now must resume with
             if on_accept is not None:
