@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .case import wall_model
-from .case.twofluid import INFLOWS
+from .case.boundaries import INFLOWS
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from dolfinx import fem, la
 
 from forms import continuity
 
-from .case.twofluid import FAMILY_DEGREES
+from .case.rules import FAMILY_DEGREES
 
 QUADRATURE = 4   # fixed: UFL's estimate for the closures is in the hundreds
 

@@ -24,7 +24,7 @@ import meshes
 from .case import SCHEMA, check_boundaries, plates, wall_model
 from .case.schema import Derived, get
 from .case.tomlio import toml_value
-from .case.twofluid import run_fields
+from .case.rules import run_fields
 from .conditions import inflow_patches
 from .errors import InputError
 

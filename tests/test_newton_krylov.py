@@ -64,7 +64,8 @@ def test_a_preset_the_case_cannot_use_is_refused(case, preset, allowed):
 
 def test_every_preset_is_a_schema_choice():
     """The schema offers exactly the presets of fem_tfm.solvers, each allowed with or without gas."""
-    from fem_tfm.case.twofluid import PRESETS_DRY, PRESETS_WITH_GAS, SCHEMA
+    from fem_tfm.case import SCHEMA
+    from fem_tfm.case.rules import PRESETS_DRY, PRESETS_WITH_GAS
     from fem_tfm.solvers import PRESETS
 
     key = next(k for s in SCHEMA.sections if s.path == "solver" for k in s.keys if k.name == "preset")

@@ -5,7 +5,7 @@ from ..closures.kinetic_theory import ParticleProperties
 from ..plate_terms import Plates
 from ..walls.models import get_model
 from ..walls.parameters import WallParameters
-from .twofluid import wall_keywords
+from .rules import wall_keywords
 
 __all__ = ["particle_properties", "wall_parameters", "wall_model", "plates"]
 

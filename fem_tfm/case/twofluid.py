@@ -1,14 +1,13 @@
-"""The two-fluid case schema: every section and key of a fem-tfm case file, its cross-key rules,
-the boundary checks, and :func:`load_case`.
+"""The two-fluid case schema: every section and key of a fem-tfm case file, and :func:`load_case`.
 
 ``SCHEMA`` below is the only description of a case file: validation (``load_case``) and the
 reference ``docs/case-files.md`` (``fem_tfm.case.markdown``) are both generated from it. Every key
 has a type, a default (or "required"), an allowed range or choice list, a unit and a one-line doc.
+The functions of its cross-key rules are in ``fem_tfm.case.rules``, its boundary checks in
+``fem_tfm.case.boundaries``.
 """
 import math
 import os
-import re
-from collections.abc import Mapping
 from dataclasses import fields as dc_fields
 
 import meshes
@@ -17,260 +16,18 @@ from ..closures import frictional, gidaspow
 from ..closures.drag import DRAG_MODELS
 from ..closures.kinetic_theory import ParticleProperties
 from ..closures.radial_distribution import EPS_MAX as G0_EPS_MAX, RADIAL_DISTRIBUTIONS
-from ..errors import InputError
-from ..step_control import CONTROLS, COURANT_EPS_MIN, ERROR_ATOL
-from ..walls.models import get_model, model_names
+from ..step_control import CONTROLS, COURANT_EPS_MIN
+from ..walls.models import model_names
 from ..walls.parameters import OMEGA_BAR_CHOICES, WallParameters
-from .schema import MISSING, REQUIRED, Case, Derived, Key, Rule, Schema, Section, freeze, validate
+from .boundaries import groups_check
+from .rules import (FAMILY_DEGREES, FIELDS, PRESETS_DRY, PRESETS_WITH_GAS, boundary_rule, control_rule,
+                    family_rule, fields_rule, grad_div_rule, initial_rule, mesh_rule, noise_rule, particles_rule,
+                    petsc_rule, plate_models, plates_rule, preset_rule, run_fields, theta_floor_rule,
+                    tolerance_rule, transport_rule, wall_rule)
+from .schema import REQUIRED, Case, Derived, Key, Rule, Schema, Section, freeze, validate
 from .tomlio import apply_override, read_toml
 
-__all__ = ["SCHEMA", "FIELDS", "INFLOWS", "load_case", "check_boundaries", "wall_keywords", "run_fields"]
-
-
-def _mesh_rule(values, data, ctx):
-    script, file = values["script"], values["file"]
-    if script is None and file is None:
-        raise InputError("mesh.script", MISSING, "a built-in mesh (" + ", ".join(meshes.BUILTIN) +
-                         "), a gmsh geometry script, or mesh.file (a .msh file)")
-    if script is not None and file is not None:
-        raise InputError("mesh.file", file, "not set together with mesh.script (one mesh source)")
-    if file is not None and values["parameters"]:
-        raise InputError("mesh.parameters", values["parameters"], "only with mesh.script")
-    key, given = ("mesh.script", script) if script is not None else ("mesh.file", file)
-    if script is not None and meshes.builtin_path(script):
-        found = meshes.builtin_path(script)     # a built-in mesh: the case keeps its name
-    else:
-        found = _find_file(given, ctx["case_dir"])
-        if found is None:
-            if ctx["check_files"]:
-                what = ("a built-in mesh (" + ", ".join(meshes.BUILTIN) + ") or an existing gmsh geometry script"
-                        if script is not None else "an existing .msh file")
-                raise InputError(key, given, f"{what} (a relative path is read from the case file's folder "
-                                 f"{os.path.abspath(ctx['case_dir'])}, then from the working directory)")
-            return
-        values[key.split(".")[1]] = found
-    if script is not None and ctx["check_files"]:
-        from ..mesh import check_parameters, load_script  # dolfinx is imported only here
-
-        module = load_script(found)
-        check_parameters(module, values["parameters"])
-        declared = getattr(module, "PARAMETERS", {})
-        params = {n: (float(v) if declared[n][0] is float else v) for n, v in values["parameters"].items()}
-        values["parameters"] = {n: params.get(n, d) for n, (_, d) in declared.items()} | params
-        if hasattr(module, "BOUNDARIES"):
-            ctx["groups"] = tuple(module.BOUNDARIES)
-
-
-def _find_file(path, case_dir):
-    """The absolute path of ``path``: as given if absolute, else relative to the case file's folder,
-    then to the working directory (a case copied with its mesh works from anywhere); None if it
-    is nowhere."""
-    bases = ("",) if os.path.isabs(path) else (case_dir or ".", ".")
-    for base in bases:
-        candidate = os.path.abspath(os.path.join(base, path))
-        if os.path.isfile(candidate):
-            return candidate
-    return None
-
-
-def _particles_rule(values, data, ctx):
-    kw = {f.name: values[f.name] for f in dc_fields(ParticleProperties)}
-    _rekeyed("particles", ParticleProperties, **kw)
-
-
-def _rekeyed(prefix, cls, **kw):
-    """cls(**kw), with an InputError's key prefixed by the section path (``walls.left_wall.mu``)."""
-    try:
-        return cls(**kw)
-    except InputError as err:
-        raise InputError(f"{prefix}.{err.key}", err.value, err.allowed) from None
-
-
-def wall_keywords(values, data):
-    kw = {f.name: values[f.name] for f in dc_fields(WallParameters) if f.name in values}
-    kw["q"] = data["particles"]["q"]
-    return kw
-
-
-def _check_wall_model(prefix, values, data):
-    """The parameters at ``prefix`` are valid for every model, and for the chosen one (its own
-    reason and range): the checks of ``[walls.NAME]`` and ``[plates]``."""
-    params = _rekeyed(prefix, WallParameters, **wall_keywords(values, data))
-    _rekeyed(prefix, lambda: get_model(values["model"], params))
-
-
-def _wall_rule(values, data, ctx):
-    _check_wall_model(f"walls.{ctx['table']}", values, data)
-
-
-def plate_models():
-    """The models ``plates.model`` offers: none (off) and every wall model of the library."""
-    return ("none",) + tuple(model_names())
-
-
-def _plates_rule(values, data, ctx):
-    model = values["model"]
-    if model == "none":
-        if values["gas_friction"]:
-            raise InputError("plates.gas_friction", True, "false with plates.model = \"none\" (the plates "
-                             "are off; plates.model = \"free_slip\" gives the gas friction alone)")
-        return
-    if len(data["physics"]["gravity"]) == 3:
-        raise InputError("plates.model", model, "\"none\" in a 3-D run (physics.gravity has 3 components): "
-                         "there the front and back plates are meshed; give them [walls.front_wall] and "
-                         "[walls.back_wall]")
-    if values["depth"] is None:
-        raise InputError("plates.depth", MISSING, f"the bed depth in (0, inf) m with plates.model = \"{model}\"")
-    if model == "no_slip":
-        raise InputError("plates.model", model, "a model with a stress-slip relation (" + ", ".join(
-            m for m in plate_models() if m != "no_slip") + "): no_slip plates admit no depth-averaged slip")
-    _check_wall_model("plates", values, data)
-
-
-def _boundary_rule(section, before):
-    def fn(values, data, ctx):
-        name = values["boundary"]
-        if name in (data.get("walls") or {}):
-            raise InputError(f"{section}.boundary", name, f"a boundary that is not also walls.{name}")
-        for other in before:
-            if data.get(other) is not None and data[other]["boundary"] == name:
-                raise InputError(f"{section}.boundary", name, f"a boundary other than {other}.boundary")
-    return fn
-
-
-def _inflow_keys(boundary, what):
-    """The keys of a gas inflow section ([inlet], [jet]): its boundary, velocity and solids."""
-    return (Key("boundary", "string", boundary, doc=f"boundary (physical group) of {what}"),
-            Key("superficial_velocity", "real", REQUIRED, "m/s", f"superficial gas velocity U into the domain "
-                f"through {what}, upwards along the last axis (gas volume flux per area; interstitial "
-                "velocity U/eps_g)", lo=0.0, used_if=_GAS),
-            Key("solids", "choice", "none", doc="solids inflow (none: only gas enters)", choices=("none",)))
-
-
-#: the sections of gas inflow boundaries, in the order their conditions are imposed
-INFLOWS = ("inlet", "jet")
-
-
-def _initial_rule(values, data, ctx):
-    if values["eps_s"] is not None and values["bed_height"] is not None:
-        raise InputError("initial.bed_height", values["bed_height"],
-                         "not set together with initial.eps_s (a uniform eps_s or a packed layer)")
-    if values["eps_s"] is None and values["bed_height"] is None:
-        raise InputError("initial.eps_s", MISSING, "a uniform value, or a packed layer "
-                         "(initial.bed_height with initial.eps_s_bed)")
-    if values["bed_height"] is None:
-        for k in ("eps_s_bed", "eps_s_freeboard"):
-            if values[k] is not None:
-                raise InputError(f"initial.{k}", values[k], "only with initial.bed_height")
-    elif values["eps_s_bed"] is None:
-        raise InputError("initial.eps_s_bed", MISSING, "a value with initial.bed_height")
-
-
-def _noise_rule(values, data, ctx):
-    eps = max(v for v in (values["eps_s"], values["eps_s_bed"], values["eps_s_freeboard"]) if v is not None)
-    eps_max, a = data["particles"]["eps_max"], values["eps_s_noise"]
-    if eps > 0 and eps * (1 + a) >= eps_max:
-        raise InputError("initial.eps_s_noise", a, f"below {eps_max / eps - 1:.4g}, so that eps_s = {eps:g} "
-                         f"perturbed by it stays below particles.eps_max = {eps_max:g}")
-
-
-#: the primary fields of a run; u_g, p_g only with gas, theta_r only with rough kinetic theory
-FIELDS = ("eps_s", "u_s", "theta_t", "theta_r", "u_g", "p_g")
-
-
-def run_fields(data):
-    """The primary fields of a case (a Case or the dict being validated), in FIELDS' order."""
-    gas = data["gas"]["enabled"]
-    rough = data["closures"]["kinetic_theory"] == "rough"
-    return tuple(f for f in FIELDS if (gas or f not in ("u_g", "p_g")) and (rough or f != "theta_r"))
-
-
-def _fields_rule(values, data, ctx):
-    have = run_fields(data)
-    for f in values["fields"]:
-        if f not in have:
-            raise InputError("output.fields", list(values["fields"]),
-                             "fields of this run: " + ", ".join(have) + " (u_g, p_g need gas.enabled; "
-                             "theta_r needs closures.kinetic_theory = rough)")
-    if len(set(values["fields"])) != len(values["fields"]):
-        raise InputError("output.fields", list(values["fields"]), "a list without repeated names")
-
-
-#: the velocity degrees each discretisation family offers (fem_tfm.discretisation)
-FAMILY_DEGREES = {"taylor_hood": (2,), "hdiv_dg": (1, 2)}
-
-
-def _family_rule(values, data, ctx):
-    family, degree = values["family"], values["degree"]
-    offered = FAMILY_DEGREES[family]
-    if degree not in offered:
-        raise InputError("discretisation.degree", degree, f"{', '.join(map(str, offered))} for family {family}")
-    if family == "hdiv_dg" and values["velocity_element"] == "RT" and degree < 2:
-        raise InputError("discretisation.degree", degree, "2 with velocity_element = \"RT\" (the lowest-order "
-                         "RT space lacks the linear fields: its interior-penalty stress is inconsistent; "
-                         "use velocity_element = \"BDM\" for degree 1)")
-
-
-def _grad_div_rule(values, data, ctx):
-    family = (data.get("discretisation") or {}).get("family", "taylor_hood")
-    if values["grad_div"] and family == "hdiv_dg":
-        raise InputError("stabilisation.grad_div", values["grad_div"], "0 with discretisation.family = hdiv_dg "
-                         "(its mixture constraint holds cell by cell: there is no divergence inside cells to penalise)")
-    if values["gradient_jump"] and family != "hdiv_dg":
-        raise InputError("stabilisation.gradient_jump", values["gradient_jump"], "0 with discretisation.family = "
-                         f"{family} (a facet term of the H(div)/DG family: its upwind advection leaves the "
-                         "normal velocity's advection central; use upwind_viscosity with taylor_hood)")
-
-
-def _theta_floor_rule(values, data, ctx):
-    theta_min = (data.get("discretisation") or {}).get("theta_min", 1e-8)
-    if values["theta_floor"] and theta_min and values["theta_floor"] <= theta_min:
-        raise InputError("stabilisation.theta_floor", values["theta_floor"], f"a value above "
-                         f"discretisation.theta_min = {theta_min:g} m^2/s^2, or that bound off (theta_min = 0)")
-
-
-FRICTIONAL_VISCOSITIES = ("schaeffer", "johnson_jackson_openfoam")
-TRANSPORT_CLOSURES = ("lun", "gidaspow")
-
-
-def _transport_rule(values, data, ctx):
-    for k in ("viscosity", "conductivity"):
-        if values[k] == "gidaspow" and values["gas_limited_transport"] and data["gas"]["enabled"]:
-            raise InputError(f"closures.{k}", "gidaspow", "lun with closures.gas_limited_transport = true "
-                             "(the interstitial-gas factor is written for the project's kinetic theory)")
-        if values[k] == "gidaspow" and values["kinetic_theory"] != "smooth":
-            raise InputError(f"closures.{k}", "gidaspow", "lun with closures.kinetic_theory = "
-                             f"\"{values['kinetic_theory']}\" (Gidaspow's closures are of smooth spheres: set "
-                             "closures.kinetic_theory = \"smooth\" to use them)")
-
-
-#: the solver presets (fem_tfm.solvers.PRESETS) for a case with gas, whose pressure has no diagonal
-#: (a saddle point: GAMG alone cannot solve it), and for a dry one (newton_krylov's Schur
-#: complement is on the gas pressure)
-PRESETS_WITH_GAS = ("direct_mumps", "fieldsplit", "newton_krylov")
-PRESETS_DRY = ("direct_mumps", "fieldsplit", "gamg")
-
-
-def _preset_rule(values, data, ctx):
-    gas = (data.get("gas") or {}).get("enabled", True)
-    offered = PRESETS_WITH_GAS if gas else PRESETS_DRY
-    if values["preset"] not in offered:
-        why = ("the gas pressure's saddle point needs a direct solve or a field split" if gas
-               else "newton_krylov's Schur complement is on the gas pressure")
-        raise InputError("solver.preset", values["preset"],
-                         f"{', '.join(offered)} with gas.enabled = {str(gas).lower()} ({why})")
-
-
-def _petsc_rule(values, data, ctx):
-    for name in values:
-        if not re.fullmatch(r"[A-Za-z0-9_]+", name):
-            raise InputError(f"solver.petsc.{name}", values[name],
-                             "a PETSc option name without the leading '-' (letters, digits, _)")
-
-
-def _default_folder(data, ctx):
-    stem = os.path.splitext(os.path.basename(ctx["path"]))[0] if ctx["path"] else "case"
-    return os.path.join("results", stem)
+__all__ = ["SCHEMA", "load_case"]
 
 
 _WALL_DEFAULTS = {f.name: f.default for f in dc_fields(WallParameters)}
@@ -283,18 +40,26 @@ _ITERATIONS = ("time.control", "iterations")
 _ERROR = ("time.control", "error")
 
 
-def _control_rule(values, data, ctx):
-    if values["control"] != "iterations" and not values["adaptive"]:
-        raise InputError("time.control", values["control"], "iterations when time.adaptive = false "
-                         "(a fixed dt); courant and error change dt")
+def _inflow_keys(boundary, what):
+    """The keys of a gas inflow section ([inlet], [jet]): its boundary, velocity and solids."""
+    return (Key("boundary", "string", boundary, doc=f"boundary (physical group) of {what}"),
+            Key("superficial_velocity", "real", REQUIRED, "m/s", f"superficial gas velocity U into the domain "
+                f"through {what}, upwards along the last axis (gas volume flux per area; interstitial "
+                "velocity U/eps_g)", lo=0.0, used_if=_GAS),
+            Key("solids", "choice", "none", doc="solids inflow (none: only gas enters)", choices=("none",)))
 
 
-def _tolerance_rule(values, data, ctx):
-    if values["control"] == "error" and values["error_rtol"] == 0.0:
-        for key in sorted(set(ERROR_ATOL.values())):
-            if values[key] == 0.0:
-                raise InputError(f"time.{key}", 0.0, "> 0 when time.error_rtol = 0 (the error weight "
-                                 "atol + rtol |u| would vanish); inf leaves the field out of the norm")
+FRICTIONAL_VISCOSITIES = ("schaeffer", "johnson_jackson_openfoam")
+TRANSPORT_CLOSURES = ("lun", "gidaspow")
+
+
+def _default_folder(data, ctx):
+    stem = os.path.splitext(os.path.basename(ctx["path"]))[0] if ctx["path"] else "case"
+    return os.path.join("results", stem)
+
+
+def _divided(x, n):
+    return None if x is None else x / n
 
 
 #: the collision parameters of a wall model, in [walls.NAME] and [plates] alike
@@ -327,7 +92,7 @@ SCHEMA = Schema((
         Key("file", "path", None, doc="a gmsh .msh file with named physical groups (instead of a script)"),
     ), rules=(
         Rule("exactly one of `script` and `file`; `[mesh.parameters]` only with `script`; a relative path "
-             "is read from the case file's folder, then from the working directory", _mesh_rule),)),
+             "is read from the case file's folder, then from the working directory", mesh_rule),)),
     Section("mesh.parameters", "Parameters of the geometry script, checked against its `PARAMETERS` "
             "(name: (type, default)); the script's defaults fill in the rest. With `check_files = false` "
             "only their types (numbers, booleans, strings) are checked.", form="free"),
@@ -350,7 +115,7 @@ SCHEMA = Schema((
             "sphere), also used at the walls", lo=0.0, hi=2.0 / 3.0, lo_open=True),
         Key("eps_max", "real", G0_EPS_MAX, "", "solids packing limit: pole of g0, limit of the frictional "
             "pressure and default packing of the walls", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
-    ), rules=(Rule("the combination is a valid `ParticleProperties`", _particles_rule),)),
+    ), rules=(Rule("the combination is a valid `ParticleProperties`", particles_rule),)),
     Section("gas", "The gas phase (incompressible, constant properties).", (
         Key("enabled", "bool", True, doc="solve the gas phase; false gives a dry granular flow (no drag, "
             "no gas pressure, `[inlet]`/`[outlet]` gas values unused)"),
@@ -402,7 +167,7 @@ SCHEMA = Schema((
             "singular at Theta_t = 0", lo=0.0, used_if=("closures.slip_production", True)),
     ), rules=(Rule("`viscosity` and `conductivity` = gidaspow only with `kinetic_theory` = smooth and "
                    "without `gas_limited_transport`",
-                   _transport_rule),)),
+                   transport_rule),)),
     Section("closures.johnson_jackson", "Parameters of the Johnson-Jackson frictional stress "
             "(`fem_tfm/closures/frictional.py`; defaults of the OpenFOAM fluidisedBed tutorial); used "
             "with `closures.frictional = \"johnson_jackson\"`, its packing is particles.eps_max.", (
@@ -432,7 +197,7 @@ SCHEMA = Schema((
         Key("velocity", "vector", Derived("zero", lambda d, c: (0.0,) * len(d["physics"]["gravity"])),
             "m/s", "wall velocity (a moving wall, e.g. Couette flow)", length="physics.gravity"),
     ), form="tables", rules=(Rule("the parameters are a valid `WallParameters` and valid for the model "
-                                  "(`mu` < 2 for the models with omega_bar = \"correlation\")", _wall_rule),)),
+                                  "(`mu` < 2 for the models with omega_bar = \"correlation\")", wall_rule),)),
     Section("plates", "The front and back plates of a pseudo-2-D bed in a 2-D (x, y) run, depth-averaged "
             "(docs/plates.md): the solids traction -(2/depth) c u_s and the heat fluxes (2/depth) Q_t, "
             "(2/depth) Q_r of the wall model `model` at the slip u_s (plates at rest) as volume terms, "
@@ -447,30 +212,30 @@ SCHEMA = Schema((
         Key("gas_friction", "bool", False, doc="the gas friction of plane Poiseuille flow between the "
             "plates, -12 eps_g mu_g u_g/depth^2 per unit volume (Hele-Shaw; docs/plates.md)", used_if=_GAS),
     ), rules=(Rule("a model needs `depth`, a 2-D run and valid parameters for it (as `[walls.NAME]`); "
-                   "`gas_friction` needs a model (free_slip: the gas friction alone)", _plates_rule),)),
+                   "`gas_friction` needs a model (free_slip: the gas friction alone)", plates_rule),)),
     Section("inlet", "Gas inflow boundary (pure gas enters: eps_s = 0, so the superficial velocity is "
             "also the interstitial one; the solids are at rest there).", _inflow_keys("inlet", "the inflow"),
-            optional=True, rules=(Rule("`boundary` is not also a wall", _boundary_rule("inlet", ())),)),
+            optional=True, rules=(Rule("`boundary` is not also a wall", boundary_rule("inlet", ())),)),
     Section("jet", "A second gas inflow with its own velocity, e.g. a nozzle patch of the distributor "
             "beside `[inlet]`'s background flow (MFiX: a second mass inflow BC; OpenFOAM: a second "
             "inlet patch). Imposed as `[inlet]` is; where the two patches share a mesh node, a "
             "continuous (Taylor-Hood) velocity there is the mean of the two weighted by the adjacent "
             "facet lengths, so that the total inflow is exact (docs/jet-bubble.md, \"Conditions\").",
             _inflow_keys("jet", "the jet"), optional=True,
-            rules=(Rule("`boundary` is not a wall nor the inlet", _boundary_rule("jet", ("inlet",))),)),
+            rules=(Rule("`boundary` is not a wall nor the inlet", boundary_rule("jet", ("inlet",))),)),
     Section("symmetry", "A symmetry plane (a half domain beside a mirror-symmetric flow): zero normal "
             "velocity of both phases, no tangential traction on either (free slip) and no granular-"
             "energy flux (OpenFOAM's symmetryPlane; MFiX's free-slip wall for both phases). With "
             "taylor_hood the plane must be straight along a coordinate axis (u.n = 0 is that component).", (
         Key("boundary", "string", "symmetry", doc="boundary (physical group) of the symmetry plane"),
     ), optional=True, rules=(Rule("`boundary` is not a wall, the inlet nor the jet",
-                                  _boundary_rule("symmetry", ("inlet", "jet"))),)),
+                                  boundary_rule("symmetry", ("inlet", "jet"))),)),
     Section("outlet", "Pressure outlet (the gas pressure level).", (
         Key("boundary", "string", "outlet", doc="boundary (physical group) of the outflow"),
         Key("pressure", "real", 0.0, "Pa", "gas pressure imposed there", used_if=_GAS),
     ), optional=True, required_if=("gas.enabled", True),
         rules=(Rule("`boundary` is not a wall, the inlet, the jet nor the symmetry plane",
-                    _boundary_rule("outlet", ("inlet", "jet", "symmetry"))),)),
+                    boundary_rule("outlet", ("inlet", "jet", "symmetry"))),)),
     Section("initial", "Initial state: a uniform solids fraction, or a packed layer at the bottom "
             "(below `bed_height` along the vertical, i.e. last, coordinate) under a freeboard.", (
         Key("eps_s", "real", None, "", "uniform solids volume fraction", lo=0.0, hi="particles.eps_max",
@@ -490,8 +255,8 @@ SCHEMA = Schema((
         Key("theta_r", "real", 1e-4, "m^2/s^2", "rotational granular temperature (rough kinetic theory)",
             lo=0.0, lo_open=True, used_if=_ROUGH),
     ), rules=(Rule("either `eps_s`, or `bed_height` with `eps_s_bed` (and optionally `eps_s_freeboard`)",
-                   _initial_rule),
-              Rule("the perturbed eps_s (1 + eps_s_noise) stays below particles.eps_max", _noise_rule))),
+                   initial_rule),
+              Rule("the perturbed eps_s (1 + eps_s_noise) stays below particles.eps_max", noise_rule))),
     Section("time", "Time stepping (not needed with `physics.steady = true`).", (
         Key("scheme", "choice", "bdf1", doc="bdf1 (implicit Euler) or bdf2", choices=("bdf1", "bdf2")),
         Key("dt", "real", None, "s", "time step (the first, and the largest unless dt_max is set)",
@@ -535,8 +300,8 @@ SCHEMA = Schema((
             "Theta_t and Theta_r (inf, the default: not in the norm)", lo=0.0, inf_ok=True, used_if=_ERROR),
         Key("safety", "real", 0.9, "", "safety factor of the error controller's dt = dt safety "
             "err^(-1/(p+1))", lo=0.0, hi=1.0, lo_open=True, used_if=_ERROR),
-    ), rules=(Rule("`control` other than iterations needs `adaptive = true`", _control_rule),
-              Rule("a field in the error norm needs error_rtol > 0 or its error_atol > 0", _tolerance_rule)),
+    ), rules=(Rule("`control` other than iterations needs `adaptive = true`", control_rule),
+              Rule("a field in the error norm needs error_rtol > 0 or its error_atol > 0", tolerance_rule)),
         used_if=_STEADY),
     Section("steady", "Pseudo-transient continuation to a steady state (with `physics.steady = true`): "
             "implicit Euler in a pseudo-time whose step grows geometrically (cut on a failed step) "
@@ -583,7 +348,7 @@ SCHEMA = Schema((
             "there the solution is not that of the Theta balance (a bound, not an equation: "
             "a steady run pinned at it ends as `no_steady_state`); 0: no bound (plain Newton)",
             lo=0.0),
-    ), rules=(Rule("`degree` is one the family offers (taylor_hood: 2; hdiv_dg: 1, 2; RT: 2)", _family_rule),),
+    ), rules=(Rule("`degree` is one the family offers (taylor_hood: 2; hdiv_dg: 1, 2; RT: 2)", family_rule),),
        moved=tuple((k, f"stabilisation.{k}", "its keys change the equations, and a run reports their share")
                    for k in ("grad_div", "dilute_transport_eps", "lagged_friction", "upwind_viscosity",
                              "dilute_viscosity"))),
@@ -628,8 +393,8 @@ SCHEMA = Schema((
             "with the strain rate of the previous step (its pressure stays implicit): first order in "
             "time like BDF1, and it takes the viscosity's 1/sqrt(I2D) out of Newton's Jacobian"),
     ), rules=(Rule("`grad_div` only with discretisation.family = taylor_hood, `gradient_jump` only with "
-                   "hdiv_dg", _grad_div_rule),
-              Rule("`theta_floor` above discretisation.theta_min (else the bound acts first)", _theta_floor_rule))),
+                   "hdiv_dg", grad_div_rule),
+              Rule("`theta_floor` above discretisation.theta_min (else the bound acts first)", theta_floor_rule))),
     Section("solver", "Nonlinear (PETSc SNES) and linear solver. PETSc options are layered: the "
             "preset's, then the `snes_*` keys given here, then `[solver.petsc]`.", (
         Key("preset", "choice", "direct_mumps", doc="named PETSc option set (fem_tfm/solvers.py; "
@@ -644,11 +409,11 @@ SCHEMA = Schema((
             lo=0.0),
         Key("snes_max_it", "integer", None, "", "Newton iterations per step (not set: the preset's)", lo=1),
     ), rules=(Rule("with gas: direct_mumps, fieldsplit or newton_krylov; without: direct_mumps, fieldsplit "
-                   "or gamg", _preset_rule),)),
+                   "or gamg", preset_rule),)),
     Section("solver.petsc", "Free-form PETSc options applied after the preset, e.g. "
             "`ksp_type = \"gmres\"`, `mat_mumps_icntl_14 = 200`: names without the leading '-', values "
             "strings, numbers or booleans.", form="free", rules=(Rule("option names are PETSc names",
-                                                                       _petsc_rule),)),
+                                                                       petsc_rule),)),
     Section("output", "What is written, and how often.", (
         Key("folder", "path", Derived("results/CASE", _default_folder), doc="output folder (CASE: the case file's name without .toml)"),
         Key("every_n_steps", "integer", 10, "", "write fields every this many steps", lo=1,
@@ -670,50 +435,8 @@ SCHEMA = Schema((
             "every field: xdmf (fields.xdmf + .h5; P2 fields at the mesh nodes; read by fem-tfm plot), "
             "vtk (fields.pvd; P2 exact) or both", choices=("xdmf", "vtk", "both")),
     ), rules=(Rule("`fields` are fields of this run (no u_g, p_g without gas; no theta_r with smooth "
-                   "kinetic theory)", _fields_rule),)),
-), checks=(lambda data, ctx: _groups_check(data, ctx),))
-
-
-def _divided(x, n):
-    return None if x is None else x / n
-
-
-
-
-def _boundaries(data):
-    """(dotted key, boundary name) of every boundary the case refers to."""
-    out = [(f"walls.{name}", name) for name in (data["walls"] or {})]
-    for section in INFLOWS + ("symmetry", "outlet"):
-        if data[section] is not None:
-            out.append((f"{section}.boundary", data[section]["boundary"]))
-    return out
-
-
-def _check_boundaries(data, group_names):
-    if isinstance(group_names, Mapping):  # TaggedMesh.groups: name -> (dim, tag); boundaries are facets
-        top = max((dim for dim, _ in group_names.values()), default=1)
-        names = [n for n, (dim, _) in group_names.items() if dim == top - 1]
-    else:
-        names = list(group_names)
-    for key, name in _boundaries(data):
-        if name not in names:
-            raise InputError(key, name, "a boundary of the mesh: " + ", ".join(names))
-
-
-def _groups_check(data, ctx):
-    """The boundaries the case names exist, when the geometry script declared its BOUNDARIES."""
-    if ctx.get("groups") is not None:
-        _check_boundaries(data, ctx["groups"])
-
-
-def check_boundaries(case, group_names):
-    """Every boundary the case names (walls.NAME, inlet.boundary, jet.boundary, symmetry.boundary,
-    outlet.boundary) is one of
-    ``group_names``: a list of physical-group names, or ``TaggedMesh.groups`` (name -> (dim, tag),
-    where only facet groups count). ``load_case`` calls it when the geometry script declares
-    ``BOUNDARIES``; ``fem_tfm.preview`` calls it once the mesh is built or read."""
-    _check_boundaries(case, group_names)
-
+                   "kinetic theory)", fields_rule),)),
+), checks=(groups_check,))
 
 
 def load_case(path, overrides=(), check_files=True):
