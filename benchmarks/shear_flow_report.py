@@ -94,7 +94,7 @@ def solve(kind, gap_d, mean, model, **kw):
 
 
 def mu_crit_rows():
-    from fem_tfm.verification.shear_flow import critical_wall_friction
+    from fem_tfm.verification.shear_flow_critical import critical_wall_friction
 
     rows = []
     for kind, label, gap_d, mean, (e, beta) in MU_CRIT:
@@ -123,9 +123,8 @@ def power_law(deltas, mu_c, thetas):
 
 def continuation(kind, gap_d, mean, e, beta, deltas):
     """Warm-started solves at mu_crit + delta, from the largest delta down."""
-    from fem_tfm.verification.shear_flow import critical_wall_friction
-
-    from fem_tfm.verification.shear_flow import ShearFlowError
+    from fem_tfm.verification.shear_flow_critical import critical_wall_friction
+    from fem_tfm.verification.shear_flow_problem import ShearFlowError
 
     mu_c = critical_wall_friction(particles(kind), wall("yang2017", mu=0.5, e=e, beta=beta), gap_d * D, mean)
     rows, previous, failed = [], None, None

@@ -72,7 +72,8 @@ def shear_flow_reason(case, comm):
     text = ""
     if comm.rank == 0 and "gap" in (case.mesh.parameters or {}) and \
             {"top", "bottom"} <= set(case.walls or {}):
-        from .verification.shear_flow import ShearFlowError, shear_flow_from_case
+        from .verification.shear_flow import shear_flow_from_case
+        from .verification.shear_flow_problem import ShearFlowError
 
         try:
             shear_flow_from_case(case)

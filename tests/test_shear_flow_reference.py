@@ -18,8 +18,10 @@ from scipy.integrate import quad
 from fem_tfm.closures.kinetic_theory import ParticleProperties
 from fem_tfm.walls import get_model
 from fem_tfm.walls.parameters import WallParameters
-from fem_tfm.verification.shear_flow import (ShearFlowError, critical_wall_friction, equation_residuals,
-                                             shear_flow_from_case, solve_shear_flow)
+from fem_tfm.verification.shear_flow import shear_flow_from_case, solve_shear_flow
+from fem_tfm.verification.shear_flow_critical import critical_wall_friction
+from fem_tfm.verification.shear_flow_problem import ShearFlowError
+from fem_tfm.verification.shear_flow_residuals import equation_residuals
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 D, RHO = 1e-3, 2500.0

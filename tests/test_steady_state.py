@@ -10,7 +10,8 @@ import re
 from test_interrupt import _run
 
 from fem_tfm.case import load_case
-from fem_tfm.verification.shear_flow import ShearFlowError, shear_flow_from_case
+from fem_tfm.verification.shear_flow import shear_flow_from_case
+from fem_tfm.verification.shear_flow_problem import ShearFlowError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE = os.path.join(ROOT, "cases", "shear_flow.toml")
