@@ -11,15 +11,16 @@
 * :class:`Summary` accumulates the run statistics and writes ``summary.json`` atomically.
 * :func:`line_profile` samples every field of a run on a line mesh (the gap of meshes/gap1d.py)
   for ``profile.json``.
-* :func:`write_checkpoint` / :func:`read_checkpoint` save and restore Functions, time, step and a
-  JSON ``extra`` dict so that a killed run resumes exactly: per-rank ``.npz`` files in a folder that
-  appears by an atomic rename only once it is complete, keyed by the mesh's original cell
-  numbering so that a restart may use another number of ranks. No dependency beyond numpy.
+* :func:`write_checkpoint` / :func:`read_checkpoint` (:mod:`.checkpoint`, :mod:`.checkpoint_read`) save
+  and restore Functions, time, step and a JSON ``extra`` dict so that a killed run resumes exactly:
+  per-rank ``.npz`` files in a folder that appears by an atomic rename only once it is complete, keyed
+  by the mesh's original cell numbering so that a restart may use another number of ranks. No
+  dependency beyond numpy.
 
 See docs/output.md for the file layout, how to open the files in ParaView and the restart rules.
 """
-from .checkpoint import (CheckpointDamaged, CheckpointError, last_read_info, latest_checkpoint,
-                         list_checkpoints, read_checkpoint, restart_point, write_checkpoint)
+from .checkpoint import CheckpointDamaged, CheckpointError, latest_checkpoint, list_checkpoints, write_checkpoint
+from .checkpoint_read import last_read_info, read_checkpoint, restart_point
 from .jsonio import atomic_write_json
 from .profile import line_profile
 from .reductions import field_min_max, global_dofs, integrate
