@@ -265,6 +265,9 @@ def run_case(path=None, overrides=(), output=None, end_time=None, restart=None, 
     assembly = problem.strategy.assembly_time_s   # residual and Jacobian assembly inside Newton
     summary.add_time("assembly", assembly)       # added: a restarted run keeps the time before
     summary.add_time("solve", stepper.solve_time_s - assembly)   # the linear algebra of Newton
+    # the same split in CPU seconds of rank 0's process: on a shared machine less noisy than the wall time
+    summary.add_time("assembly_cpu", problem.strategy.assembly_cpu_s)
+    summary.add_time("solve_cpu", stepper.solve_cpu_s - problem.strategy.assembly_cpu_s)
     summary.set(solids_volume_final=problem.solids_volume(), solids_volume_net_inflow=state["net_inflow"])
     if status == "interrupted":
         message = (f"interrupted by a signal at t = {t:.6g} s (step {state['step']}); continue with: "

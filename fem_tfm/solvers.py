@@ -95,18 +95,21 @@ def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", pres
 
 def _time_assembly(problem):
     """Wrap the residual and Jacobian callbacks of SNES with timers: ``problem.assembly_time_s``
-    accumulates the seconds spent assembling (the rest of a solve is the linear algebra)."""
+    accumulates the seconds spent assembling (the rest of a solve is the linear algebra),
+    ``problem.assembly_cpu_s`` the CPU seconds of this process meanwhile (less sensitive than the
+    wall time to other programs on a shared machine)."""
     import time
 
-    problem.assembly_time_s = 0.0
+    problem.assembly_time_s = problem.assembly_cpu_s = 0.0
 
     def timed(fn):
         def call(*a, **k):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 return fn(*a, **k)
             finally:
                 problem.assembly_time_s += time.perf_counter() - t0
+                problem.assembly_cpu_s += time.process_time() - c0
         return call
 
     snes = problem.solver

@@ -6,7 +6,7 @@ preconditioner, a segregated sweep over the equations of the same registry) can 
 terms. It offers ``solve(monitor)`` -> (iterations, residual norms), raising
 fem_tfm.solvers.SolveError; ``linear_iterations`` of the last solve; ``residual_array()`` (the
 last residual, local entries in the blocked order of the unknowns); ``residual_norm()`` at the
-current unknowns; ``assembly_time_s``.
+current unknowns; ``assembly_time_s`` and ``assembly_cpu_s`` (wall and CPU seconds of assembly).
 
 :class:`MonolithicNewton` is Newton (SNES) on all unknowns at once, with the option presets of
 fem_tfm.solvers (direct MUMPS, GAMG, a block Gauss-Seidel field split by the problem's groups, a
@@ -44,6 +44,10 @@ class MonolithicNewton:
     @property
     def assembly_time_s(self):
         return self.problem.assembly_time_s
+
+    @property
+    def assembly_cpu_s(self):
+        return self.problem.assembly_cpu_s
 
     def solve(self, monitor=None):
         try:

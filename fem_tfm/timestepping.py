@@ -87,13 +87,13 @@ class TimeStepper:
     ``cfg.control``) judges each attempt and chooses the next dt. Every attempted step is recorded
     in ``summary`` (a :class:`~fem_tfm.output.summary.Summary`, a new one if not given): steps,
     rejections and their reasons, Newton and linear iterations, error estimates, why dt changed;
-    ``solve_time_s`` is the time in Newton."""
+    ``solve_time_s`` is the time in Newton, ``solve_cpu_s`` this process's CPU time in it."""
 
     def __init__(self, problem, cfg=None, log=print, summary=None, control=None):
         self.problem, self.cfg, self.log = problem, cfg or problem.case.time, log
         self.summary = summary if summary is not None else Summary(problem.domain.comm)
         self.control = control if control is not None else step_control(self.cfg, problem)
-        self.solve_time_s = 0.0
+        self.solve_time_s = self.solve_cpu_s = 0.0
         self.next_dt = self.cfg.dt
 
     def _change(self, t, old, new, why):
@@ -112,13 +112,14 @@ class TimeStepper:
             dt_try = min(dt, end - t)
             if on_try is not None:
                 on_try(t, dt_try)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 its, residuals = pb.step(dt_try)
                 why = admissible(pb)
             except SolveError as err:
                 its, why = err.iterations, str(err).split(";")[0]
             self.solve_time_s += time.perf_counter() - t0
+            self.solve_cpu_s += time.process_time() - c0
             decision = control.failed(dt_try, why) if why is not None else control.accepted(pb, dt_try, dt, its)
             linear = getattr(pb, "linear_iterations", None)   # a TwoFluidProblem counts them
             record = dict(newton_iterations=its, linear_iterations=linear, error=decision.error,

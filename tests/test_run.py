@@ -45,6 +45,9 @@ def test_run_writes_paraview_series_and_summary(tmp_path):
     # the time split: assembly (SNES callbacks) and linear algebra, inside the stepping loop
     assert 0 < s["assembly_time_s"] and 0 < s["solve_time_s"]
     assert s["assembly_time_s"] + s["solve_time_s"] + s["output_time_s"] <= s["wall_time_s"]
+    # the same split in CPU seconds of this (one-threaded) process: never more than its wall seconds
+    assert 0 < s["assembly_cpu_time_s"] <= 1.05 * s["assembly_time_s"] + 0.01
+    assert 0 < s["solve_cpu_time_s"] <= 1.05 * s["solve_time_s"] + 0.01
     xdmf = (out / "fields.xdmf").read_text()
     assert xdmf.count('<Time Value="') >= 6 and "eps_s" in xdmf and (out / "fields.h5").exists()
 
