@@ -42,7 +42,8 @@ that are on, the times, the outputs, the boundaries and what each wall model rea
 the run does not read them ("read only with ..." below), keys the chosen wall model does not read
 and mesh boundaries the case leaves unnamed; it exits 0 on a valid case and 2 on an error.
 
-This reference is generated from the schema in `fem_tfm/case/twofluid.py`; after changing the schema run
+This reference is generated from the schema in `fem_tfm/case/twofluid.py` (its time, discretisation, solver
+and output sections in `numerics_sections.py`); after changing the schema run
 `.venv/bin/python -m fem_tfm.case.markdown docs/case-files.md` (a test fails while it is out of date).
 """
 
