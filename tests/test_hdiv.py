@@ -15,8 +15,8 @@ from fields_by_place import assert_same_fields, values_by_place
 HDIV = ["discretisation.family=hdiv_dg", "stabilisation.upwind_viscosity=0"]
 
 
-def _run(out, end, ranks=1):
-    return run_bed(out, end, ranks, HDIV)
+def _run(out, end, ranks=1, overrides=()):
+    return run_bed(out, end, ranks, HDIV + list(overrides))
 
 
 _final = final_state
@@ -66,16 +66,18 @@ def test_gradient_jump_carries_the_bed_past_its_surface_mode(tmp_path):
 
 
 def test_one_and_two_ranks_agree_cell_by_cell(tmp_path):
-    """The last checkpoints of a 1- and a 2-rank run over 0.01 s: every field at every cell
-    centre (the H(div) velocities evaluated there) within 1e-5 of its largest magnitude, the
-    Newton tolerance's reach (tests/test_fluidised_bed_smoke.py)."""
+    """The last checkpoints of a 1- and a 2-rank run over the same 0.05 s window (adaptive steps,
+    the gradient-jump stabilisation on, MUMPS): every field at every cell centre (the H(div)
+    velocities evaluated there) within 1e-8 of its largest magnitude (issue 13). Newton takes the
+    same path on both partitions: measured, they agree to about 1e-13."""
     one, two = tmp_path / "one", tmp_path / "two"
-    s1, s2 = _run(one, 0.01), _run(two, 0.01, ranks=2)
-    assert s1["steps"] == s2["steps"] and s2["ranks"] == 2
+    gj = ["stabilisation.gradient_jump=1"]
+    s1, s2 = _run(one, 0.05, overrides=gj), _run(two, 0.05, ranks=2, overrides=gj)
+    assert s1["steps"] == s2["steps"] and s1["rejected_steps"] == s2["rejected_steps"] and s2["ranks"] == 2
     (t1, f1), (t2, f2) = _final(one), _final(two)
-    assert t1 == t2
+    assert t1 == t2 == pytest.approx(0.05, abs=1e-12)
     assert_same_fields({k: values_by_place(f) for k, f in f1.items()},
-                       {k: values_by_place(f) for k, f in f2.items()}, 1e-5)
+                       {k: values_by_place(f) for k, f in f2.items()}, 1e-8)
 
 
 def test_no_penetration_on_a_slanted_wall():
