@@ -72,6 +72,15 @@ class Closures:
         c = c or self.solids(f)
         return sm.solids_stress(c.p_s, c.mu_t, c.mu_r, c.zeta, f["u_s"])
 
+    def heating_stress(self, f, c=None, pressure=True):
+        """The stress whose work tau : grad(u_s) heats Theta_t: the whole solids stress, or without
+        ``frictional_heating`` only the kinetic theory's, as in OpenFOAM v1912's
+        kineticTheoryModel::correct (its friction is added to nu_t after the Theta solve) and MFiX
+        (P_s_c, Mu_s_c). ``pressure=False``: without its pressure (the viscous part)."""
+        c = c or self.solids(f)
+        p, mu = (c.p_s, c.mu_t) if self.frictional_heating else (c.p_kinetic, c.mu_kinetic)
+        return sm.solids_stress(p if pressure else 0.0, mu, c.mu_r, c.zeta, f["u_s"])
+
 
 def solids_momentum_interior(cl, f, v, dx):
     """Convection, stress, gas pressure gradient, drag and gravity of the solids (docs/physics.md §1)."""
@@ -101,11 +110,7 @@ def energy_interior(cl, which, f, w, dx):
     kappa = c.kappa_t if which == "theta_t" else c.kappa_r
     F = ge.convection(eps_rho, f["u_s"], f[which], w, dx) + ge.conduction(kappa, f[which], w, dx)
     if which == "theta_t":
-        # without frictional heating only the kinetic-theory stress works on Theta_t, as in OpenFOAM
-        # v1912's kineticTheoryModel::correct (its friction is added to nu_t after the Theta solve)
-        stress = (cl.solids_stress(f, c) if cl.frictional_heating else
-                  sm.solids_stress(c.p_kinetic, c.mu_kinetic, c.mu_r, c.zeta, f["u_s"]))
-        F += ge.stress_work(stress, f["u_s"], w, dx) + ge.sink(c.gamma_t, w, dx)
+        F += ge.stress_work(cl.heating_stress(f, c), f["u_s"], w, dx) + ge.sink(c.gamma_t, w, dx)
         if cl.drag is not None:
             F += ge.sink(3 * cl.drag(f) * f["theta_t"], w, dx)
     else:

@@ -23,13 +23,14 @@ whose b alone is 0 is inf. The pairs:
   over each facet F of K (a facet counts in the bed where either of its cells does);
 * ``theta_t_source``: a stabilisation term of the Theta_t balance declares its source (the work
   mu grad(u_s):grad(u_s) of an artificial viscosity) against the viscous stress work tau_s:grad(u_s)
+  of the stress that heats Theta_t (without ``closures.frictional_heating`` the kinetic theory's alone)
   (>= 0, so a cell integral does not cancel; the pressure work -p_s div(u_s) changes sign with
   compaction and is left out for the same reason as p_s above);
 * ``theta_t_sink``, ``theta_r_sink``: a stabilisation of the sinks (``theta_floor``) declares the
   part of the sinks it takes away, against the physical sinks gamma_t + 3 beta Theta_t (gamma_r);
 * a coefficient modifier (fem_tfm.twofluid_terms.COEFFICIENT_MODIFIERS) that is on: X_art = tau_s with
-  it minus tau_s without it (the others kept), X_phys = tau_s without it, and the same for the stress
-  work. The floor never acts in the bed (its key is <= 0.01 < 0.05: the share is 0 by construction,
+  it minus tau_s without it (the others kept), X_phys = tau_s without it, and the same for the work
+  of the heating stress (so lagging the friction changes no Theta_t source without frictional heating). The floor never acts in the bed (its key is <= 0.01 < 0.05: the share is 0 by construction,
   computed all the same); ``dilute_transport_eps`` changes the conduction too, which is no source and
   not counted; ``lagged_friction`` compares the viscosity at the strain rate the last step used (the
   state before it) with the one at the current state (at the initial state: the same, share 0).
@@ -62,6 +63,12 @@ def viscous_stress(closures, fc):
     return sm.solids_stress(0.0, c.mu_t, c.mu_r, c.zeta, fc["u_s"])
 
 
+def heating_stress(closures, fc):
+    """The viscous part of the stress that works on Theta_t at the coefficient state fc (without
+    ``closures.frictional_heating`` the kinetic theory's alone: fem_tfm.equations.Closures.heating_stress)."""
+    return closures.heating_stress(fc, pressure=False)
+
+
 def cell_ratio(a, b):
     """sqrt(a/b) elementwise, 0 where a = 0, inf where b alone is 0."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
@@ -82,7 +89,7 @@ class StabilisationShares:
         fc = coefficient_state(f, {"u_s": self.lagged}, stab.lagged_friction, stab.eps_coefficient_floor)
         ctx = TermContext(f, {}, fc=fc, closures=cl, family=pb.family)
         tau, G = viscous_stress(cl, fc), ufl.grad(f["u_s"])
-        physical = {"solids_stress": tau, "theta_t_source": ufl.inner(tau, G)}
+        physical = {"solids_stress": tau, "theta_t_source": ufl.inner(heating_stress(cl, fc), G)}
         if pb.gas:
             physical["gas_stress"] = gm.gas_stress(1 - f["eps_s"], cl.mu_g, f["u_g"])
         co = cl.solids(fc)
@@ -105,8 +112,9 @@ class StabilisationShares:
         for name in stabilisations(case, pb.equations):
             if name in without:
                 tau0 = viscous_stress(without[name][1], without[name][0])
+                work, work0 = heating_stress(cl, fc), heating_stress(without[name][1], without[name][0])
                 pairs += [(name, "solids_stress", tau - tau0, tau0),
-                          (name, "theta_t_source", ufl.inner(tau - tau0, G), ufl.inner(tau0, G))]
+                          (name, "theta_t_source", ufl.inner(work - work0, G), ufl.inner(work0, G))]
         numbers = []        # the distinct integrands |X|^2, by identity of X
         index = {}
 

@@ -143,13 +143,16 @@ def test_shares_of_the_artificial_viscosities_and_the_transport_scale_by_hand():
                                math.sqrt(2) * cells["upwind_viscosity", "solids_stress"], rtol=1e-10)
 
 
-def test_the_lagged_friction_share_is_that_of_the_strain_rate_before_the_step():
+@pytest.mark.parametrize("heating", [False, True])
+def test_the_lagged_friction_share_is_that_of_the_strain_rate_before_the_step(heating):
     """Friction on (eps_s > 0.5 in part of the mesh): the lagged viscosity mu_f(I2D of the state
     before the last step, shear g_b) against the current one, relative to the stress without lag:
     |mu_f(g_b) - mu_f(g)| / (mu_Lun + mu_f(g)) in each bed cell, I2D = g^2/4 for a simple shear.
+    The same share of the Theta_t source with frictional heating; none without it (the case's
+    default: only the kinetic-theory stress works on Theta_t, so the lag changes no source).
     At an initial state (no step yet) the lag is the state itself: share 0."""
     pb = _problem(["stabilisation.upwind_viscosity=0", "stabilisation.dilute_viscosity=0",
-                   "stabilisation.lagged_friction=true"])
+                   "stabilisation.lagged_friction=true", f"closures.frictional_heating={str(heating).lower()}"])
     x0, x1, y0, y1 = _cells(pb)
     eps = _eps_of_cells(pb, x0, y0)
     _set_state(pb, eps)
@@ -164,8 +167,9 @@ def test_the_lagged_friction_share_is_that_of_the_strain_rate_before_the_step():
     expected = np.where(bed, np.abs(mu_f[0] - mu_f[1]) / (_lun_viscosity(pb.case, eps) + mu_f[1]), 0.0)
     assert (expected > 0.1).any() and (expected[bed] == 0).any()     # friction in part of the bed only
     cells = shares.cell_ratios()
-    for part in ("solids_stress", "theta_t_source"):
-        np.testing.assert_allclose(cells["lagged_friction", part], expected, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(cells["lagged_friction", "solids_stress"], expected, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(cells["lagged_friction", "theta_t_source"], expected if heating else 0 * expected,
+                               rtol=1e-10, atol=1e-14)
     assert shares()["lagged_friction"]["solids_stress"]["max"] == pytest.approx(expected.max(), rel=1e-10)
 
 
