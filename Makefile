@@ -60,6 +60,7 @@ docs: venv
 	$(PY) benchmarks/paper_bed_umf.py
 	$(PY) benchmarks/startup_report.py --render
 	$(PY) benchmarks/plates_slab.py --render
+	$(PY) benchmarks/solver_scaling.py --render
 	$(PY) -m fem_tfm.case.markdown docs/case-files.md
 
 # make bed-docs [BED_DOCS_ARGS="--cell-size 0.015" BED_DOCS_NAME=15mm-2ranks]: a bed run over 2 s (long)

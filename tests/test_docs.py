@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parent.parent
 BENCHMARKS = ROOT / "benchmarks"
 GENERATORS = ["shear_flow_report", "numerics_report", "bed_report", "wall_form_cost", "study_report", "startup_report",
               "peer_closures_report", "transient_mms_report", "jet_bubble_report", "peer_bed",
-              "paper_bed_umf", "plates_slab"]
+              "paper_bed_umf", "plates_slab", "solver_scaling"]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 
