@@ -70,15 +70,15 @@ def test_check_previews_the_bed(capsys):
     rc, out, err = cli(capsys, "check", BED)
     assert rc == 0 and err == "", err
     nx, ny = round(0.15 / 0.015), round(1.0 / 0.015)          # structured bed2d: round(W/h) x round(H/h)
-    vertices, edges, cells = (nx + 1) * (ny + 1), nx * (ny + 1) + ny * (nx + 1), nx * ny
-    q2 = vertices + edges + cells                             # Q2 nodes of a quadrilateral mesh
-    dofs = 2 * (2 * q2) + 2 * vertices + cells                # u_s, u_g (Q2 vectors), theta_t, p (Q1), eps_s (DG0)
+    edges, cells = nx * (ny + 1) + ny * (nx + 1), nx * ny
+    # the case's hdiv_dg family: u_s, u_g BDM_1 (two normal moments per edge), eps_s, theta_t, p DG0
+    dofs = 2 * (2 * edges) + 3 * cells
     h = math.hypot(0.15 / nx, 1.0 / ny)                       # the cell diagonal
     assert f"{cells} quadrilateral cells, diameter {h:.3g} .. {h:.3g} m, x 0 .. 0.15, y 0 .. 1 m" in out, out
-    assert f"unknowns  : eps_s, u_s, theta_t, u_g, p_g: {dofs} dofs" in out
+    assert f"unknowns  : eps_s, u_s, theta_t, u_g, p_g: {dofs} dofs (hdiv_dg: u BDM_1, p and eps_s DG0, Theta DG0)" in out
     assert "built-in mesh bed2d (width = 0.15, height = 1.0, cell_size = 0.015, structured = true)" in out
     assert "initial   : eps_s = 0.55 below y = 0.5 m, 0 above" in out
-    assert ("stabilise : upwind_viscosity = 0.1, dilute_viscosity = 0.001, eps_coefficient_floor = 0.0001, "
+    assert ("stabilise : dilute_viscosity = 0.001, gradient_jump = 1.0, eps_coefficient_floor = 0.0001, "
             "lagged_friction = true (not in the model") in out
     assert "time      : t = 0 -> 2 s, bdf1, dt = 0.0002 s adaptive in [2e-07, 0.002] s by iterations, at least 1000 steps" in out
     assert "every 0.01 s (200 outputs); checkpoint every 500 steps" in out

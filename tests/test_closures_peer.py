@@ -188,7 +188,7 @@ def test_bad_peer_options_name_the_key(override, key):
 
 def test_slip_production_is_a_registered_source_only_when_on():
     """Off: no such term. On: a physical term of the Theta_t balance whose assembled vector at a
-    uniform state sums to - J2 x area (P1 tests sum to one), J2 from the transcription above; and
+    uniform state sums to - J2 x area (P1 or DG0 tests sum to one), J2 from the transcription above; and
     the lagged friction is not reported with a viscosity that has no strain rate to lag."""
     from fem_tfm.closures.drag import drag_huilin_gidaspow
     from fem_tfm.mesh import case_mesh
@@ -209,8 +209,7 @@ def test_slip_production_is_a_registered_source_only_when_on():
     pb.unknowns["eps_s"].x.array[:] = eps
     pb.unknowns["theta_t"].x.array[:] = theta
     pb.unknowns["u_s"].x.array[:] = 0.0
-    pb.unknowns["u_g"].x.array[:] = 0.0
-    pb.unknowns["u_g"].x.array[1::2] = slip
+    pb.unknowns["u_g"].interpolate(lambda x: np.vstack([0.0 * x[0], slip + 0.0 * x[0]]))   # any family
     beta = float(drag_huilin_gidaspow(np.float64(eps), slip ** 2, 0.58, 1.84e-5, D))
     j2 = of_j2_source(beta, D, slip ** 2, eps, RHO, theta)
     assert pb.term_vector("energy.theta_t.slip_production").sum() == pytest.approx(-j2 * 0.15 * 0.5, rel=1e-10)

@@ -1,5 +1,6 @@
-"""CI smoke of the bubbling bed (issue 4): cases/fluidised_bed.toml on a coarse mesh (6 x 20 cells
-over the lower 0.5 m, bed 0.25 m) for 0.05 s. It must complete with the solids volume conserved
+"""CI smoke of the bubbling bed (issue 4) on the Taylor-Hood family with its upwind viscosity
+(coarse_bed.TAYLOR_HOOD; the case's own H(div)/DG family: tests/test_hdiv.py):
+cases/fluidised_bed.toml on a coarse mesh (6 x 20 cells over the lower 0.5 m, bed 0.25 m) for 0.05 s. It must complete with the solids volume conserved
 (nothing leaves: the net inflow is zero), eps_s in [0, eps_max), Theta_t >= theta_min and finite
 output, and the bed must have been fluidised (expanded, and loosened below the frictional eps_min
 somewhere), which the initial state is not; 1 and 2 ranks agree value by value over the first
@@ -10,7 +11,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from coarse_bed import BIN, final_state, run_bed
+from coarse_bed import BIN, TAYLOR_HOOD, final_state, run_bed
 from fields_by_place import assert_same_fields, values_by_place
 
 #: 1 and 2 ranks, value by value: 10 x the case's snes_rtol = 1e-6 of each field's largest magnitude,
@@ -20,7 +21,7 @@ RTOL_RANKS = 1e-5
 
 
 def _run(out, end, ranks=1):
-    return run_bed(out, end, ranks)
+    return run_bed(out, end, ranks, TAYLOR_HOOD)
 
 
 _final = final_state

@@ -14,7 +14,7 @@ import sys
 
 import pytest
 from fields_by_place import assert_same_fields, values_by_place
-from coarse_bed import final_state as _final, run_bed   # the coarse bed (25 mm cells, a 0.25 m bed)
+from coarse_bed import TAYLOR_HOOD, final_state as _final, run_bed   # the coarse bed (25 mm cells, a 0.25 m bed)
 from test_hdiv import HDIV
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -22,7 +22,6 @@ BED = os.path.join(ROOT, "cases", "fluidised_bed.toml")
 DRY = os.path.join(ROOT, "cases", "shear_flow.toml")
 BIN = os.path.dirname(sys.executable)
 FIXED = ["time.adaptive=false", "output.interval=0.002"]
-TAYLOR_HOOD = ["discretisation.family=taylor_hood", "stabilisation.upwind_viscosity=0.1"]
 RTOL = 2e-5
 
 

@@ -86,7 +86,9 @@ def test_grad_div_term_reduces_the_pointwise_mixture_divergence():
 
     norms = {}
     for c in (0.0, 1.0):
-        case = load_case(os.path.join(ROOT, "cases", "fluidised_bed.toml"), overrides=COARSE + [f"stabilisation.grad_div={c}"])
+        taylor_hood = ["discretisation.family=taylor_hood", "stabilisation.gradient_jump=0"]   # grad-div's family
+        case = load_case(os.path.join(ROOT, "cases", "fluidised_bed.toml"),
+                         overrides=COARSE + taylor_hood + [f"stabilisation.grad_div={c}"])
         pb = TwoFluidProblem(case, case_mesh(case))
         for _ in range(5):
             pb.step(2e-4)

@@ -35,8 +35,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BED = os.path.join(ROOT, "cases", "fluidised_bed.toml")
 BOX = os.path.join(ROOT, "tests", "cases", "closed_box.toml")
 COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.5", "initial.bed_height=0.25"]
-#: the bed with every stabilisation term off but the one under test
-BED_OFF = COARSE + ["stabilisation.upwind_viscosity=0", "stabilisation.dilute_viscosity=0"]
+#: the bed with every stabilisation term off but the one under test, on the Taylor-Hood family (the
+#: terms of either family; test_gradient_jump switches to hdiv_dg, the case's)
+BED_OFF = COARSE + ["discretisation.family=taylor_hood", "stabilisation.upwind_viscosity=0",
+                    "stabilisation.dilute_viscosity=0", "stabilisation.gradient_jump=0"]
 
 
 def _state(pb):

@@ -33,8 +33,11 @@ from fem_tfm.shares import StabilisationShares
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BED = os.path.join(ROOT, "cases", "fluidised_bed.toml")
+#: a small piece of the bed on the Taylor-Hood family (whose stabilisations most tests here weigh;
+#: test_the_gradient_jump_share_by_hand switches to the case's hdiv_dg), no stabilisation but the
+#: freeboard viscosity, the coefficient floor and the lagged friction unless a test sets one
 SMALL = ["mesh.parameters.width=0.04", "mesh.parameters.height=0.04", "mesh.parameters.cell_size=0.01",
-         "initial.bed_height=0.02"]
+         "initial.bed_height=0.02", "discretisation.family=taylor_hood", "stabilisation.gradient_jump=0"]
 G_SHEAR, THETA, C_UP, NU_D, E_D = 5.0, 2e-4, 0.1, 1e-3, 0.01
 
 
@@ -179,15 +182,18 @@ def test_a_stabilisation_that_is_off_has_no_share_and_one_at_rest_has_zero():
     x0, _, y0, _ = _cells(pb)
     _set_state(pb, _eps_of_cells(pb, x0, y0))
     assert set(StabilisationShares(pb)()) == {"eps_coefficient_floor"}
-    pb = _problem([])                           # the case's upwind viscosity, with the bed at rest
+    pb = _problem([f"stabilisation.upwind_viscosity={C_UP}"])      # with the bed at rest
     _set_state(pb, _eps_of_cells(pb, x0, y0), g=0.0)
     got = StabilisationShares(pb)()
     assert got["upwind_viscosity"]["solids_stress"] == {"l2": 0.0, "max": 0.0, "at": None}
 
 
 def test_a_case_with_the_old_discretisation_keys_is_refused_naming_the_new_place(tmp_path):
-    old = tmp_path / "old.toml"
-    old.write_text(open(BED).read().replace("[stabilisation]", "[discretisation]"))
+    old = tmp_path / "old.toml"     # the case as it was: Taylor-Hood, its stabilisation under [discretisation]
+    text = open(BED).read()
+    start, end = text.index("[discretisation]"), text.index("[stabilisation]")
+    text = text[:start] + text[end:].replace("gradient_jump = 1.0", "")
+    old.write_text(text.replace("[stabilisation]", '[discretisation]\nfamily = "taylor_hood"\nupwind_viscosity = 0.1'))
     with pytest.raises(InputError) as err:
         load_case(str(old), check_files=False)
     assert err.value.key == "discretisation.upwind_viscosity" and err.value.value == 0.1

@@ -19,6 +19,8 @@ from fem_tfm.twofluid_terms import stabilisations, two_fluid_equations
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BED = os.path.join(ROOT, "cases", "fluidised_bed.toml")
 COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.5", "initial.bed_height=0.25"]
+#: the bed on the Taylor-Hood family with its upwind viscosity (the case's family is hdiv_dg)
+TAYLOR_HOOD = ["discretisation.family=taylor_hood", "stabilisation.gradient_jump=0", "stabilisation.upwind_viscosity=0.1"]
 
 
 def test_a_term_is_refused_where_its_field_or_coefficient_is_missing():
@@ -53,10 +55,15 @@ def test_the_time_terms_of_a_run_need_the_history_a_steady_study_lacks():
 
 
 def test_the_stabilisations_are_labelled():
-    """The bed's artificial viscosities (dilute and upwind, each with its work in Theta_t) and,
-    when on, grad-div are terms of kind stabilisation; the floor and the lagged friction are named
-    coefficient modifiers; with every key off only the floor remains."""
-    case = load_case(BED, overrides=COARSE + ["stabilisation.grad_div=0.5"])
+    """The Taylor-Hood bed's artificial viscosities (dilute and upwind, each with its work in
+    Theta_t) and, when on, grad-div are terms of kind stabilisation; the floor and the lagged
+    friction are named coefficient modifiers; with every key off only the floor remains. The
+    case's own family (hdiv_dg) has the gradient jump instead of the upwind viscosity."""
+    own = load_case(BED, overrides=COARSE)
+    hdiv = TwoFluidProblem(own, case_mesh(own))
+    assert {(n, e) for n, k, e in hdiv.equations.describe() if k == "stabilisation"} == {
+        ("dilute_viscosity", "u_s"), ("dilute_viscosity.work", "theta_t"), ("gradient_jump.u_s", "u_s")}
+    case = load_case(BED, overrides=COARSE + TAYLOR_HOOD + ["stabilisation.grad_div=0.5"])
     pb = TwoFluidProblem(case, case_mesh(case))
     stab = {(n, e) for n, k, e in pb.equations.describe() if k == "stabilisation"}
     assert stab == {("dilute_viscosity", "u_s"), ("dilute_viscosity.work", "theta_t"), ("upwind_viscosity", "u_s"),
@@ -64,8 +71,9 @@ def test_the_stabilisations_are_labelled():
     assert stabilisations(case, pb.equations)[-2:] == ["eps_coefficient_floor", "lagged_friction"]
     kinds = {k for _, k, _ in pb.equations.describe()}
     assert kinds == {"physical", "time", "boundary", "stabilisation"}
-    off = load_case(BED, overrides=COARSE + ["stabilisation.upwind_viscosity=0", "stabilisation.dilute_viscosity=0",
-                                             "stabilisation.lagged_friction=false"])
+    off = load_case(BED, overrides=COARSE + TAYLOR_HOOD + ["stabilisation.upwind_viscosity=0",
+                                                           "stabilisation.dilute_viscosity=0",
+                                                           "stabilisation.lagged_friction=false"])
     eqs = two_fluid_equations(off, case_mesh(off), list(pb.unknown_of))
     assert stabilisations(off, eqs) == ["eps_coefficient_floor"]
     assert pb.strategy is None   # no solver is built until a step (or use()) asks for one

@@ -85,11 +85,13 @@ def _maps(runs, key, out, plt, title, arrows=False):
             art = ax.tripcolor(x[:, 0], x[:, 1], tri, v, shading="gouraud", cmap=cmap, norm=norm, **limits)
         if arrows:
             u = np.asarray(r["maps"]["u_s"]["mean"], float)
-            step = max(1, len(x) // MAX_ARROWS)
+            # at the nodes, or at the cell centres for cell data (an H(div) velocity's cell values)
+            at = x[cells].mean(axis=1) if r["maps"]["u_s"]["center"] == "Cell" else x
+            step = max(1, len(at) // MAX_ARROWS)
             # the largest mean speed about one arrow spacing long, the same scale in every panel
-            spacing = np.sqrt(np.ptp(x[:, 0]) * np.ptp(x[:, 1]) * step / len(x))
+            spacing = np.sqrt(np.ptp(x[:, 0]) * np.ptp(x[:, 1]) * step / len(at))
             top = max(float(np.linalg.norm(np.asarray(q["maps"]["u_s"]["mean"]), axis=1).max()) for q in shown)
-            ax.quiver(x[::step, 0], x[::step, 1], u[::step, 0], u[::step, 1], color="white", edgecolor="black",
+            ax.quiver(at[::step, 0], at[::step, 1], u[::step, 0], u[::step, 1], color="white", edgecolor="black",
                       linewidth=0.3, width=0.006, angles="xy", scale_units="xy",
                       scale=(top or 1.0) / (1.2 * spacing))
         ax.set_aspect("equal")
