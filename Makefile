@@ -63,10 +63,10 @@ docs: venv
 	$(PY) benchmarks/solver_scaling.py --render
 	$(PY) -m fem_tfm.case.markdown docs/case-files.md
 
-# make bed-docs [BED_DOCS_ARGS="--cell-size 0.015" BED_DOCS_NAME=15mm-2ranks]: a bed run over 2 s (long)
+# make bed-docs [BED_DOCS_ARGS="--cell-size 0.015" BED_DOCS_NAME=15mm-hdiv-2ranks]: a bed run over 2 s (long)
 # collected into docs/data/bed-NAME.json and docs/figures/, then drawn into docs/fluidised-bed.md
 BED_DOCS_ARGS ?= --cell-size 0.02
-BED_DOCS_NAME ?= 20mm-2ranks
+BED_DOCS_NAME ?= 20mm-hdiv-2ranks
 bed-docs: venv
 	$(PY) benchmarks/bubbling_bed.py --ranks 2 $(BED_DOCS_ARGS) --out results/bed-docs/$(BED_DOCS_NAME)
 	$(PY) benchmarks/bed_report.py --collect results/bed-docs/$(BED_DOCS_NAME) --name $(BED_DOCS_NAME)

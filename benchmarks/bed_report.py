@@ -97,9 +97,12 @@ def _overrides(case):
 
 
 def _variant(data):
-    """What the header says of a run besides its mesh: its family and stabilisation changes."""
-    sets = data.get("overrides") or {}
-    return "; " + ", ".join(f"{k.split('.')[1]} = {v}" for k, v in sets.items()) if sets else ""
+    """What the header says of a run besides its mesh: its family (always: the shipped case's changed
+    from taylor_hood to hdiv_dg at revision bf7fbec) and its stabilisation changes."""
+    sets = {k: v for k, v in (data.get("overrides") or {}).items() if k != "discretisation.family"}
+    family = data.get("family")
+    words = ([f"family = {family}"] if family else []) + [f"{k.split('.')[1]} = {v}" for k, v in sets.items()]
+    return "; " + ", ".join(words) if words else ""
 
 
 def runs():
