@@ -28,6 +28,8 @@ class _Family:
     def __init__(self, domain, facet_tags=None, quadrature=QUADRATURE):
         self.domain = domain
         self.fdim = domain.topology.dim - 1
+        #: the quadrature degree of every measure of the family's terms
+        self.quadrature = quadrature
         md = {"quadrature_degree": quadrature}
         self.dx = ufl.dx(domain=domain, metadata=md)
         self.ds = ufl.Measure("ds", domain=domain, subdomain_data=facet_tags, metadata=md)
@@ -108,10 +110,14 @@ class HdivDG(_Family):
     discontinuous = True
     degrees = FAMILY_DEGREES["hdiv_dg"]
 
-    def __init__(self, domain, facet_tags=None, quadrature=QUADRATURE, degree=1, velocity="BDM"):
-        super().__init__(domain, facet_tags, quadrature)
+    def __init__(self, domain, facet_tags=None, quadrature=None, degree=1, velocity="BDM"):
         if degree not in self.degrees:
             raise ValueError(f"hdiv_dg: degree {degree} is not one of {self.degrees}")
+        # 2k by default: the DG_{k-1} fields' products with a degree-k velocity and its test function
+        # (mass, drag, convection) are exact on affine simplices; BDM_k on quadrilaterals has degree
+        # k + 1 terms, integrated to the scheme's order. For k = 1 four points per quadrilateral and
+        # two per facet instead of nine and three: the assembly is most of a step's cost
+        super().__init__(domain, facet_tags, 2 * degree if quadrature is None else quadrature)
         self.degree = degree
         # the scalars' space is div(V): P_{k-1} for BDM also on quadrilaterals (DPC; DG there is
         # Q_{k-1}, whose extra xy mode the velocity cannot see: a spurious pressure mode)
@@ -178,7 +184,5 @@ def family_of(case):
     """(class, keyword arguments) of the case's discretisation family."""
     d = case.discretisation
     cls = FAMILIES[d.family]
-    kw = {"degree": d.degree} if cls is HdivDG else {}
-    if cls is HdivDG:
-        kw["velocity"] = d.velocity_element
-    return cls, kw
+    kw = {"degree": d.degree, "velocity": d.velocity_element} if cls is HdivDG else {}
+    return cls, {**kw, "quadrature": d.quadrature_degree}

@@ -165,7 +165,7 @@ def test_gradient_jump():
 
     def formula(pb):
         f, v = _physical(pb), _tests(pb)
-        dS = ufl.dS(domain=pb.domain, metadata={"quadrature_degree": QUADRATURE})
+        dS = ufl.dS(domain=pb.domain, metadata={"quadrature_degree": pb.family.quadrature})
         n = ufl.FacetNormal(pb.domain)("+")
         Q = fem.functionspace(pb.domain, ("DG", 0))
         area = fem.Function(Q)                                   # the cell areas, assembled
