@@ -43,6 +43,9 @@ def collect(folder, name):
     result["bed_weight_per_area_pa"] = weights[-1]
     result["theta_min"] = case.discretisation.theta_min
     result["family"] = case.discretisation.family
+    result["preset"] = case.solver.preset
+    result["krylov_per_newton"] = (summary["linear_iterations_total"] / summary["newton_iterations_total"]
+                                   if summary.get("newton_iterations_total") else None)
     shares = summary.get("stabilisation_shares") or {}
     result["stabilisation_shares"] = _shares_from(shares, SHARES_FROM)
     result["overrides"] = _overrides(case)
@@ -93,15 +96,18 @@ def _overrides(case):
     for section in ("discretisation", "stabilisation"):
         ran, ships = getattr(case, section), getattr(shipped, section)
         out.update({f"{section}.{k}": v for k, v in ran.items() if ships.get(k) != v})
+    if case.solver.preset != shipped.solver.preset:
+        out["solver.preset"] = case.solver.preset
     return out
 
 
 def _variant(data):
     """What the header says of a run besides its mesh: its family (always: the shipped case's changed
     from taylor_hood to hdiv_dg at revision bf7fbec) and its stabilisation changes."""
-    sets = {k: v for k, v in (data.get("overrides") or {}).items() if k != "discretisation.family"}
-    family = data.get("family")
-    words = ([f"family = {family}"] if family else []) + [f"{k.split('.')[1]} = {v}" for k, v in sets.items()]
+    sets = {k: v for k, v in (data.get("overrides") or {}).items() if k not in ("discretisation.family", "solver.preset")}
+    family, preset = data.get("family"), data.get("preset")
+    words = (([f"family = {family}"] if family else []) + ([f"preset = {preset}"] if preset else [])
+             + [f"{k.split('.')[1]} = {v}" for k, v in sets.items()])
     return "; " + ", ".join(words) if words else ""
 
 
@@ -161,6 +167,8 @@ def render(records):
         row("steps, rejected", lambda d: f"{d['steps']}, {d['rejected_steps']}"),
         row("Newton iterations a step (mean, max)",
             lambda d: f"{d['newton_iterations_mean']:.2f}, {d['newton_iterations_max']}"),
+        row("Krylov iterations a Newton iteration (1: LU)",
+            lambda d: g(d["krylov_per_newton"], 3) if d.get("krylov_per_newton") is not None else "–"),
         row("dt min, median, max", lambda d: f"{g(d['dt_min'], 2)}, {g(d['dt_median'], 3)}, {g(d['dt_max'], 2)} s"),
         row("time split", split),
         row("ε_s range", lambda d: f"[{g(c(d)['eps_s_range'][0], 2)}, {c(d)['eps_s_range'][1]:.3f}]"),
