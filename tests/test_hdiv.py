@@ -39,6 +39,12 @@ def test_coarse_bed_without_artificial_viscosity(tmp_path):
     assert all(np.isfinite(fn.x.array).all() for fn in f.values())
     xdmf = (tmp_path / "fields.xdmf").read_text()
     assert 'Name="u_s" AttributeType="Vector" Center="Cell"' in xdmf, xdmf[:3000]
+    # the pictures, the velocities' arrows at the cell centres (cell data)
+    r = subprocess.run([os.path.join(BIN, "fem-tfm"), "plot", str(tmp_path)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    for name in ("eps_s.png", "u_s.png", "u_g.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_gradient_jump_carries_the_bed_past_its_surface_mode(tmp_path):
@@ -49,7 +55,7 @@ def test_gradient_jump_carries_the_bed_past_its_surface_mode(tmp_path):
     sets = HDIV + ["time.dt_min=1e-4", "output.interval=0.05"]
     mesh = ["mesh.parameters.cell_size=0.03"]
     runs = {}
-    for label, extra in (("off", []), ("on", ["stabilisation.gradient_jump=1"])):
+    for label, extra in (("off", ["stabilisation.gradient_jump=0"]), ("on", ["stabilisation.gradient_jump=1"])):
         out = tmp_path / label
         cmd = [os.path.join(BIN, "fem-tfm"), "run", CASE, "--output", str(out), "--end-time", "0.1"]
         for o in mesh + sets + extra:

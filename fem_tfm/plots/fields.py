@@ -116,10 +116,12 @@ def field_figure(series, name, picks, title, out, vmax=None):
             art = ax.tripcolor(triang, v, shading="gouraud", cmap=cmap, vmin=lo, vmax=hi)
         if vector and np.nanmax(v) > 0:     # arrows (none for a field at rest)
             vec = series.values(name, i)[:, :2]
-            step = max(1, len(x) // MAX_ARROWS)
+            # at the nodes, or at the cell centres for cell data (an H(div) velocity's cell values)
+            at = x[series.mesh(i)[1]].mean(axis=1) if cell else x
+            step = max(1, len(at) // MAX_ARROWS)
             # one arrow scale for every panel: the largest speed shown is about the arrows' spacing long
-            spacing = np.sqrt(width * height * step / len(x))
-            ax.quiver(x[::step, 0], x[::step, 1], vec[::step, 0], vec[::step, 1], color="white",
+            spacing = np.sqrt(width * height * step / len(at))
+            ax.quiver(at[::step, 0], at[::step, 1], vec[::step, 0], vec[::step, 1], color="white",
                       edgecolor="black", linewidth=0.3, width=0.006, angles="xy", scale_units="xy",
                       scale=hi / (1.2 * spacing))
         ax.set_aspect("equal")
