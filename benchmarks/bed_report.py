@@ -18,6 +18,7 @@ the mean bubble diameter and the slug velocity 0.35 sqrt(g W).
 import json
 import math
 import shutil
+import tomllib
 from pathlib import Path
 
 import docgen
@@ -48,7 +49,9 @@ def collect(folder, name):
                                    if summary.get("newton_iterations_total") else None)
     shares = summary.get("stabilisation_shares") or {}
     result["stabilisation_shares"] = _shares_from(shares, SHARES_FROM)
-    result["overrides"] = _overrides(case)
+    with open(folder / "case.toml", "rb") as f:
+        written = tomllib.load(f)
+    result["overrides"] = _overrides(case, result["provenance"].get("git_revision"), written)
     result["rejected_history"] = summary.get("rejected_history")
     provenance = result.pop("provenance")
     pictures = {}
@@ -86,16 +89,36 @@ def _shares_from(shares, t_from):
     return out
 
 
-def _overrides(case):
-    """The run's discretisation family and stabilisation keys that differ from the shipped case,
-    as --set KEY=VALUE pairs (what makes it another variant of the bed)."""
+def _shipped_case(revision):
+    """cases/fluidised_bed.toml as it was at ``revision`` (the run's), or as it is if git has no such
+    revision: the recorded --set options then reproduce the run at its revision."""
+    import subprocess
+    import tempfile
+
     from fem_tfm.case import load_case
 
-    shipped = load_case(str(docgen.REPO / "cases" / "fluidised_bed.toml"))
+    path = docgen.REPO / "cases" / "fluidised_bed.toml"
+    shown = subprocess.run(["git", "-C", str(docgen.REPO), "show", f"{revision}:cases/fluidised_bed.toml"],
+                           capture_output=True, text=True) if revision else None
+    if shown is None or shown.returncode != 0:
+        return load_case(str(path), check_files=False)
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", dir=path.parent) as f:
+        f.write(shown.stdout)
+        f.flush()
+        return load_case(f.name, check_files=False)
+
+
+def _overrides(case, revision=None, written=None):
+    """The run's discretisation family and stabilisation keys (and solver preset) that differ from
+    the shipped case at the run's revision, as --set KEY=VALUE pairs (what makes it another variant
+    of the bed). ``written``: the run's case.toml as read by tomllib; only the keys it holds are
+    compared (a key added since the run has today's default in ``case``, not the run's value)."""
+    shipped = _shipped_case(revision)
     out = {}
     for section in ("discretisation", "stabilisation"):
         ran, ships = getattr(case, section), getattr(shipped, section)
-        out.update({f"{section}.{k}": v for k, v in ran.items() if ships.get(k) != v})
+        keys = (written or {}).get(section, ran)
+        out.update({f"{section}.{k}": v for k, v in ran.items() if k in keys and ships.get(k) != v})
     if case.solver.preset != shipped.solver.preset:
         out["solver.preset"] = case.solver.preset
     return out
