@@ -10,9 +10,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE = os.path.join(ROOT, "cases", "fluidised_bed.toml")
 BIN = os.path.dirname(sys.executable)
 COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.5", "initial.bed_height=0.25"]
-#: the bed on the Taylor-Hood family, which runs only with its (inconsistent) upwind viscosity; the
-#: case's own family is hdiv_dg with the gradient jump (docs/numerics.md)
-TAYLOR_HOOD = ["discretisation.family=taylor_hood", "stabilisation.gradient_jump=0", "stabilisation.upwind_viscosity=0.1"]
+#: the bed on the Taylor-Hood family, which runs only with its (inconsistent) upwind viscosity, with
+#: MUMPS as it was measured; the case's own family is hdiv_dg with the gradient jump (docs/numerics.md)
+TAYLOR_HOOD = ["discretisation.family=taylor_hood", "stabilisation.gradient_jump=0", "stabilisation.upwind_viscosity=0.1",
+               "solver.preset=direct_mumps"]
 
 
 def run_bed(out, end, ranks=1, overrides=(), case=CASE, coarse=COARSE):

@@ -71,14 +71,17 @@ def test_gradient_jump_carries_the_bed_past_its_surface_mode(tmp_path):
     assert "gradient_jump" in on["stabilisation_shares"]["history"]
 
 
-def test_one_and_two_ranks_agree_cell_by_cell(tmp_path):
+@pytest.mark.parametrize("solver", [[], ["solver.preset=newton_krylov", "solver.snes_rtol=1e-9"]],
+                         ids=["direct_mumps", "newton_krylov"])
+def test_one_and_two_ranks_agree_cell_by_cell(tmp_path, solver):
     """The last checkpoints of a 1- and a 2-rank run over the same 0.05 s window (adaptive steps,
-    the gradient-jump stabilisation on, MUMPS): every field at every cell centre (the H(div)
-    velocities evaluated there) within 1e-8 of its largest magnitude (issue 13). Newton takes the
-    same path on both partitions: measured, they agree to about 1e-13."""
+    the case's gradient jump): every field at every cell centre (the H(div) velocities evaluated
+    there) within 1e-8 of its largest magnitude (issue 13). With the case's MUMPS Newton takes the
+    same path on both partitions (measured: 1e-13 apart at the case's snes_rtol); with newton_krylov
+    (block ILU per rank) the partitions differ by the Krylov and Newton tolerances, so Newton is
+    asked for 1e-9 (measured: 5e-10 apart; 1e-5 in ln Theta_t at the case's 1e-6)."""
     one, two = tmp_path / "one", tmp_path / "two"
-    gj = ["stabilisation.gradient_jump=1"]
-    s1, s2 = _run(one, 0.05, overrides=gj), _run(two, 0.05, ranks=2, overrides=gj)
+    s1, s2 = _run(one, 0.05, overrides=solver), _run(two, 0.05, ranks=2, overrides=solver)
     assert s1["steps"] == s2["steps"] and s1["rejected_steps"] == s2["rejected_steps"] and s2["ranks"] == 2
     (t1, f1), (t2, f2) = _final(one), _final(two)
     assert t1 == t2 == pytest.approx(0.05, abs=1e-12)
