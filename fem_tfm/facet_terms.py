@@ -41,23 +41,35 @@ def _flux_n(density, u, n):
 
 def gradient_jump_terms(disc):
     """With ``stabilisation.gradient_jump`` = gamma (an H(div)/DG family): the solids momentum's
-    continuous interior penalty gamma h^2 {eps_s rho_s}|u_s.n| [grad u_s] : [grad v] on interior
-    facets (forms.facets.gradient_jump), weighted like the upwind advection it completes. Its
-    ``facet_stress`` gamma h {eps_s rho_s}|u_s.n| [grad u_s] (Pa) is what fem_tfm.shares weighs
+    continuous interior penalty gamma chi h^2 {eps_s rho_s}|u_s.n| J(u_s) : J(v) on interior facets
+    (forms.facets.gradient_jump), weighted like the upwind advection it completes; J the jump of the
+    full gradient (``gradient_jump_component`` = full) or of d(u_s.n)/dn (normal), chi = 1 or with
+    ``gradient_jump_dilute_eps`` = eps_d > 0 the switch eps_d/(eps_d + {eps_s}) (forms.facets.
+    dilute_switch; with ``gradient_jump_dilute_of`` = min the smaller eps_s of the two cells). Its
+    ``facet_stress`` gamma chi h {eps_s rho_s}|u_s.n| J(u_s) (Pa) is what fem_tfm.shares weighs
     against the physical viscous stress on the same facets. No work in the Theta_t balance: the
     kinetic energy it removes is O(h^2) where u_s is smooth (docs/numerics.md)."""
     if not disc.gradient_jump:
         return []
-    gamma = float(disc.gradient_jump)
+    gamma, eps_d = float(disc.gradient_jump), float(disc.gradient_jump_dilute_eps)
+    normal, smaller = disc.gradient_jump_component == "normal", disc.gradient_jump_dilute_of == "min"
 
     def weight(c):
-        return gamma * abs(_flux_n(c.fc["eps_s"] * c.closures.particles.rho_s, c.f["u_s"], c.family.n))
+        w = gamma * abs(_flux_n(c.fc["eps_s"] * c.closures.particles.rho_s, c.f["u_s"], c.family.n))
+        if not eps_d:
+            return w
+        e = c.fc["eps_s"]
+        return w * fa.dilute_switch(ufl.min_value(e("+"), e("-")) if smaller else ufl.avg(e), eps_d)
+
+    def n(c):
+        return c.family.n if normal else None
 
     def facet_stress(c):
-        return weight(c) * c.family.h_interior * ufl.jump(ufl.grad(c.f["u_s"]))
+        return weight(c) * c.family.h_interior * fa.gradient_jump_tensor(c.f["u_s"], n(c))
 
     return [Term("gradient_jump.u_s", "u_s", "stabilisation", ("eps_s", "u_s"), coefficients=_CF,
-                 form=lambda c: fa.gradient_jump(weight(c), c.f["u_s"], c.v["u_s"], c.family.h_interior, c.family.dS),
+                 form=lambda c: fa.gradient_jump(weight(c), c.f["u_s"], c.v["u_s"], c.family.h_interior,
+                                                 c.family.dS, n(c)),
                  facet_stress=facet_stress)]
 
 

@@ -30,13 +30,31 @@ def upwind_advection(flux_n, u, v, dS):
     return (-flux_n * ufl.inner(ufl.jump(u), ufl.avg(v)) + 0.5 * abs(flux_n) * ufl.inner(ufl.jump(u), ufl.jump(v))) * dS
 
 
-def gradient_jump(weight, u, v, h, dS):
-    """Continuous-interior-penalty (edge) stabilisation ``weight h^2 [grad u] : [grad v]`` (Burman &
-    Hansbo 2004, Comput. Methods Appl. Mech. Eng. 193:1437): the jump of the full velocity gradient
-    across interior facets. An H(div) velocity's normal component is continuous, so the upwind term
-    above leaves its advection along itself central; this damps the grid-scale (odd-even) mode that
-    central advection leaves where nothing else does. Consistent: [grad u] = 0 for a smooth u."""
-    return weight * h * h * ufl.inner(ufl.jump(ufl.grad(u)), ufl.jump(ufl.grad(v))) * dS
+def gradient_jump_tensor(u, n=None):
+    """The jump across an interior facet that the continuous interior penalty acts on: [grad u]
+    (the full velocity gradient), or with the facet normal n only the normal derivative of the
+    normal component, [n . grad(u) n] n('+') n('+')^T (even in n: each side may use its own). Both
+    vanish for a smooth u; the tensor form gives the facet stress and the penalty alike (|n n^T| = 1)."""
+    if n is None:
+        return ufl.jump(ufl.grad(u))
+    return ufl.jump(ufl.dot(ufl.dot(ufl.grad(u), n), n)) * ufl.outer(n("+"), n("+"))
+
+
+def gradient_jump(weight, u, v, h, dS, n=None):
+    """Continuous-interior-penalty (edge) stabilisation ``weight h^2 J(u) : J(v)`` (Burman &
+    Hansbo 2004, Comput. Methods Appl. Mech. Eng. 193:1437), J = gradient_jump_tensor: the jump of
+    the full velocity gradient across interior facets, or with n only that of d(u.n)/dn. An H(div)
+    velocity's normal component is continuous, so the upwind term above leaves its advection along
+    itself central; this damps the grid-scale (odd-even) mode that central advection leaves where
+    nothing else does: the normal velocity alternating between facet rows, whose kink is the jump
+    of d(u.n)/dn. Consistent: J(u) = 0 for a smooth u."""
+    return weight * h * h * ufl.inner(gradient_jump_tensor(u, n), gradient_jump_tensor(v, n)) * dS
+
+
+def dilute_switch(eps_facet, eps_d):
+    """eps_d/(eps_d + eps) of a facet's solids fraction eps: ~1 in the empty freeboard, ~eps_d/eps in
+    the bed; scales a facet penalty so that it acts where the ghost phase has nothing else."""
+    return eps_d / (eps_d + eps_facet)
 
 
 #: added to each side's coefficient in the weights and the harmonic mean, so that two zero

@@ -49,7 +49,7 @@ def test_gradient_jump_carries_the_bed_past_its_surface_mode(tmp_path):
     sets = HDIV + ["time.dt_min=1e-4", "output.interval=0.05"]
     mesh = ["mesh.parameters.cell_size=0.03"]
     runs = {}
-    for label, extra in (("off", []), ("on", ["stabilisation.gradient_jump=1"])):
+    for label, extra in (("off", ["stabilisation.gradient_jump=0"]), ("on", ["stabilisation.gradient_jump=1"])):
         out = tmp_path / label
         cmd = [os.path.join(BIN, "fem-tfm"), "run", CASE, "--output", str(out), "--end-time", "0.1"]
         for o in mesh + sets + extra:
@@ -109,19 +109,27 @@ def test_no_penetration_on_a_slanted_wall():
 
 
 @pytest.mark.parametrize("sets, key, allowed", [
-    (["discretisation.degree=1"], "discretisation.degree", "2 for family taylor_hood"),
+    (["discretisation.family=taylor_hood", "discretisation.degree=1"], "discretisation.degree",
+     "2 for family taylor_hood"),
     (["discretisation.family=hdiv_dg", "discretisation.velocity_element=RT", "discretisation.degree=1"],
      "discretisation.degree", "lowest-order RT"),
     (["discretisation.family=hdiv_dg", "discretisation.degree=3"], "discretisation.degree", "[1, 2]"),
     (["discretisation.family=hdiv", ], "discretisation.family", "taylor_hood, hdiv_dg"),
     (["discretisation.family=hdiv_dg", "stabilisation.grad_div=0.1"], "stabilisation.grad_div",
      "0 with discretisation.family = hdiv_dg"),
-    (["stabilisation.gradient_jump=1"], "stabilisation.gradient_jump", "0 with discretisation.family = taylor_hood"),
+    (["discretisation.family=taylor_hood", "stabilisation.gradient_jump=1"], "stabilisation.gradient_jump",
+     "0 with discretisation.family = taylor_hood"),
+    (["stabilisation.gradient_jump=0", "stabilisation.gradient_jump_dilute_eps=0.1"],
+     "stabilisation.gradient_jump_dilute_eps", "0 with stabilisation.gradient_jump = 0"),
+    (["stabilisation.gradient_jump=0", "stabilisation.gradient_jump_component=normal"],
+     "stabilisation.gradient_jump_component", "full with stabilisation.gradient_jump = 0"),
+    (["stabilisation.gradient_jump=0", "stabilisation.gradient_jump_dilute_of=min"],
+     "stabilisation.gradient_jump_dilute_of", "mean with stabilisation.gradient_jump = 0"),
 ])
 def test_bad_family_input(sets, key, allowed):
     """An unknown family, a degree it does not offer, the lowest-order RT, grad-div (which
     penalises the divergence Taylor-Hood's constraint leaves inside cells) with hdiv_dg, and the
-    H(div) family's gradient-jump penalty with Taylor-Hood."""
+    H(div) family's gradient-jump penalty with Taylor-Hood, and its variants without it."""
     cmd = [os.path.join(BIN, "fem-tfm"), "check", CASE]
     for o in sets:
         cmd += ["--set", o]

@@ -86,13 +86,17 @@ def test_a_wrong_sign_in_a_production_term_fails_the_command(monkeypatch, capsys
     assert "OFF" in out and f"{name} (theta_t)" in err, (out, err)
 
 
-def test_gradient_jump_keeps_the_rates():
+@pytest.mark.parametrize("overrides", [[], ["stabilisation.gradient_jump_component=normal",
+                                             "stabilisation.gradient_jump_dilute_eps=0.05"]],
+                         ids=["full", "normal_dilute"])
+def test_gradient_jump_keeps_the_rates(overrides):
     """stabilisation.gradient_jump = 1 (the H(div)/DG bed's penalty of the velocity gradient's
-    jumps) on the second-order variant, the sources those of the unstabilised equations: every
-    rate within the tolerance of its design, and the errors within 5 % of the unstabilised run's
-    (it is consistent: [grad u] = 0 for the smooth exact fields)."""
+    jumps; or of d(u_s.n)/dn alone, with the dilute weight) on the second-order variant, the
+    sources those of the unstabilised equations: every rate within the tolerance of its design,
+    and the errors within 5 % of the unstabilised run's (it is consistent: the jumps vanish for the
+    smooth exact fields)."""
     variant, meshes = "hdiv_dg2_quadrilateral", tm.SHORT_MESHES["hdiv_dg2_quadrilateral"]
-    on = [tm.transient_study(MPI.COMM_WORLD, n, variant, overrides=["stabilisation.gradient_jump=1"])
+    on = [tm.transient_study(MPI.COMM_WORLD, n, variant, overrides=["stabilisation.gradient_jump=1"] + overrides)
           for n in meshes]
     off = [tm.transient_study(MPI.COMM_WORLD, n, variant) for n in meshes]
     design = {k: r for k, _, r in tm.design_rates(variant)}

@@ -11,7 +11,10 @@ The formulas, with h the cell diameter, |u| = sqrt(u.u + r^2) a norm regularised
   momentum and its work - mu grad(u_s):grad(u_s) w_t in the Theta_t balance
 * dilute_viscosity nu_d:  mu = nu_d rho_s eps exp(-eps/0.01), the same two terms
 * gradient_jump gamma (discretisation.family = hdiv_dg):  + gamma h_F^2 {eps rho_s}|u_s.n| [grad u_s] :
-  [grad v_s] on interior facets, h_F = {cell area}/(facet length), n = n('+')
+  [grad v_s] on interior facets, h_F = {cell area}/(facet length), n = n('+'); with
+  gradient_jump_component = normal only n.[grad u_s]n n.[grad v_s]n, and with
+  gradient_jump_dilute_eps e_d the coefficient times e_d/(e_d + {eps}) (gradient_jump_dilute_of = min:
+  the smaller of the two cells' eps instead of {eps})
 * dilute_transport_eps e_d:  the kinetic-theory mu_t, mu_r, zeta, kappa_t, kappa_r times
   chi = eps/(eps + e_d): the difference is (chi - 1) times their stress, stress work and conduction
   terms (the frictional viscosity and the pressures unchanged).
@@ -158,10 +161,15 @@ def test_dilute_viscosity():
     _assert_difference(off, on, formula)
 
 
-def test_gradient_jump():
+@pytest.mark.parametrize("component,e_d,of", [("full", 0.0, "mean"), ("normal", 0.0, "mean"),
+                                              ("normal", 0.05, "mean"), ("full", 0.05, "min")])
+def test_gradient_jump(component, e_d, of):
     gamma = 0.8
     hdiv = ["discretisation.family=hdiv_dg"]
-    off, on = _problems(BED, BED_OFF + hdiv, [f"stabilisation.gradient_jump={gamma}"])
+    off, on = _problems(BED, BED_OFF + hdiv, [f"stabilisation.gradient_jump={gamma}",
+                                              f"stabilisation.gradient_jump_component={component}",
+                                              f"stabilisation.gradient_jump_dilute_eps={e_d}",
+                                              f"stabilisation.gradient_jump_dilute_of={of}"])
 
     def formula(pb):
         f, v = _physical(pb), _tests(pb)
@@ -174,7 +182,15 @@ def test_gradient_jump():
         length = abs(ufl.geometry.FacetJacobianDeterminant(pb.domain))("+")   # reference facet [0, 1]
         h = ufl.avg(area) / length
         flux = ufl.avg(f["eps_s"] * pb.case.particles.rho_s) * ufl.dot(f["u_s"]("+"), n)
-        return {"u_s": gamma * h * h * abs(flux) * ufl.inner(ufl.jump(ufl.grad(f["u_s"])), ufl.jump(ufl.grad(v["u_s"]))) * dS}
+        eps = f["eps_s"]
+        facet_eps = ufl.avg(eps) if of == "mean" else ufl.conditional(ufl.lt(eps("+"), eps("-")), eps("+"), eps("-"))
+        chi = e_d / (e_d + facet_eps) if e_d else 1.0
+        Ju, Jv = ufl.jump(ufl.grad(f["u_s"])), ufl.jump(ufl.grad(v["u_s"]))
+        if component == "normal":
+            penalty = ufl.dot(ufl.dot(Ju, n), n) * ufl.dot(ufl.dot(Jv, n), n)
+        else:
+            penalty = ufl.inner(Ju, Jv)
+        return {"u_s": gamma * chi * h * h * abs(flux) * penalty * dS}
 
     _assert_difference(off, on, formula)
 

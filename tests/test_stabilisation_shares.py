@@ -207,20 +207,27 @@ def test_each_moved_key_given_as_an_override_is_refused(key):
         load_case(BED, overrides=[f"discretisation.{key}=0"], check_files=False)
 
 
-def test_the_gradient_jump_share_by_hand():
+@pytest.mark.parametrize("component,eps_d", [("full", 0.0), ("normal", 0.0), ("full", 0.02), ("normal", 0.02)])
+def test_the_gradient_jump_share_by_hand(component, eps_d):
     """The facet share of stabilisation.gradient_jump = gamma (H(div)/DG): eps_s = 0.3 everywhere
-    and u_s = (g x^2, g y^2), whose BDM_1 interpolant on the square cells of side h is (a + 2 g x_c x,
-    b + 2 g y_c y) in each cell (its normal components are constant on every facet); so on a
-    horizontal interior facet at y_F the jump [grad u_s] is 2 g h in its yy entry alone, u_s.n =
-    g y_F^2, and the facet stress gamma h {eps rho}|u.n| [grad u] has the norm
-    gamma h eps rho g y_F^2 2 g h (a vertical facet likewise in x). Each cell gets half of
+    and u_s = (g x^2 + c y^2, g y^2). Its BDM_1 interpolant on the square cells of side h is the P1
+    field whose normal components on the facets are the L2 projections of the exact ones onto P1:
+    in the cell centred at (x_c, y_c), u_x = a + 2 g x_c x + 2 c y_c y, u_y = b + 2 g y_c y (on a
+    vertical facet c y^2 projects to c(y_c^2 + h^2/12 + 2 y_c t), t = y - y_c). So on a horizontal interior facet at y_F: [du_y/dy] = 2 g h,
+    [du_x/dy] = 2 c h, u.n = g y_F^2; on a vertical one at x_F: [du_x/dx] = 2 g h, no other jump,
+    u.n = A + B t with A = g x_F^2 + c(y_c^2 + h^2/12), B = 2 c y_c, whose square integrates to
+    h A^2 + B^2 h^3/12. The facet stress gamma chi h {eps rho}|u.n| J: J the full jump
+    (|J|^2 = 4 h^2 (g^2 + c^2) on horizontal facets) or only [d(u.n)/dn] (4 g^2 h^2 on both),
+    chi = eps_d/(eps_d + eps) with gradient_jump_dilute_eps = eps_d, else 1. Each cell gets half of
     int_F |S_F|^2 over each of its interior facets: its artificial number, cell by cell."""
-    gamma, g, eps = 0.7, 2.0, 0.3
+    gamma, g, c, eps = 0.7, 2.0, 3.0, 0.3
     pb = _problem(["closures.frictional=none", "discretisation.family=hdiv_dg", "stabilisation.upwind_viscosity=0",
-                   "stabilisation.dilute_viscosity=0", f"stabilisation.gradient_jump={gamma}"])
+                   "stabilisation.dilute_viscosity=0", f"stabilisation.gradient_jump={gamma}",
+                   f"stabilisation.gradient_jump_component={component}",
+                   f"stabilisation.gradient_jump_dilute_eps={eps_d}"])
     x0, x1, y0, y1 = _cells(pb)
     _set_state(pb, np.full(x0.shape, eps))
-    pb.unknowns["u_s"].interpolate(lambda p: np.vstack([g * p[0] ** 2, g * p[1] ** 2]))
+    pb.unknowns["u_s"].interpolate(lambda p: np.vstack([g * p[0] ** 2 + c * p[1] ** 2, g * p[1] ** 2]))
     for level in pb.previous:
         level["u_s"].x.array[:] = pb.unknowns["u_s"].x.array
     pb._update_fields()
@@ -229,13 +236,22 @@ def test_the_gradient_jump_share_by_hand():
     numbers = shares.cell_numbers()
     h, W, H = 0.01, 0.04, 0.04
     rho = pb.case.particles.rho_s
+    chi = eps_d / (eps_d + eps) if eps_d else 1.0
+    coefficient = (gamma * chi * h * eps * rho) ** 2
+    shear = c ** 2 if component == "full" else 0.0
+    yc = 0.5 * (y0 + y1)
 
-    def facet(position):           # 1/2 int_F |S_F|^2 of an interior facet at x_F or y_F
-        return 0.5 * h * (gamma * h * eps * rho * g * position ** 2 * 2 * g * h) ** 2
+    def horizontal(y_f):           # 1/2 int_F |S_F|^2 of an interior facet at y_F
+        return 0.5 * coefficient * 4 * h ** 2 * (g ** 2 + shear) * h * (g * y_f ** 2) ** 2
+
+    def vertical(x_f):
+        a, b = g * x_f ** 2 + c * (yc ** 2 + h ** 2 / 12), 2 * c * yc
+        return 0.5 * coefficient * 4 * g ** 2 * h ** 2 * (h * a ** 2 + b ** 2 * h ** 3 / 12)
 
     tol = 1e-9
-    expected = sum(np.where(inner, facet(at), 0.0) for at, inner in
-                   ((y0, y0 > tol), (y1, y1 < H - tol), (x0, x0 > tol), (x1, x1 < W - tol)))
+    expected = sum(np.where(inner, facet(at), 0.0) for facet, at, inner in
+                   ((horizontal, y0, y0 > tol), (horizontal, y1, y1 < H - tol),
+                    (vertical, x0, x0 > tol), (vertical, x1, x1 < W - tol)))
     np.testing.assert_allclose(numbers[:, i], expected, rtol=1e-8)
     assert np.all(numbers[:, j] > 0)
     got = shares()["gradient_jump"]["solids_stress"]

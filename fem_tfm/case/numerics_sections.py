@@ -152,6 +152,17 @@ NUMERICS_SECTIONS = (
             "stabilisation; discretisation.family = hdiv_dg only): it damps the odd-even mode of the normal "
             "velocity, whose advection along itself the upwind flux leaves central (docs/numerics.md); "
             "consistent ([grad u_s] = 0 for a smooth u_s); 0: off", lo=0.0),
+        Key("gradient_jump_component", "choice", "full", doc="the jump gradient_jump penalises: full, "
+            "[grad u_s] : [grad v]; normal, only that of the normal derivative of the normal component, "
+            "[d(u_s.n)/dn] [d(v.n)/dn] (the odd-even mode's kink; the shear kinks are left alone)",
+            choices=("full", "normal")),
+        Key("gradient_jump_dilute_eps", "real", 0.0, "", "eps_d of a dilute weight of gradient_jump: its "
+            "coefficient times eps_d/(eps_d + {eps_s}), ~1 in the empty freeboard where the odd-even mode "
+            "grows, ~eps_d/eps_s in the bed (consistent: the jump still vanishes for a smooth u_s); 0: off",
+            lo=0.0, hi=1.0),
+        Key("gradient_jump_dilute_of", "choice", "mean", doc="the facet's eps_s in gradient_jump's dilute "
+            "weight: mean, {eps_s}; min, the smaller of its two cells' (the weight whole on every facet next "
+            "to an empty cell: the bed surface; small only between bed cells)", choices=("mean", "min")),
         Key("eps_coefficient_floor", "real", 1e-4, "", "eps_s inside the closures and the phases' "
             "inertia is max(eps_s, this): the freeboard's empty cells keep a non-degenerate solids "
             "momentum (docs/numerics-lessons.md, runs D/E); it never acts in the bed (eps_s > 0.05)",
@@ -171,7 +182,7 @@ NUMERICS_SECTIONS = (
             "with the strain rate of the previous step (its pressure stays implicit): first order in "
             "time like BDF1, and it takes the viscosity's 1/sqrt(I2D) out of Newton's Jacobian"),
     ), rules=(Rule("`grad_div` only with discretisation.family = taylor_hood, `gradient_jump` only with "
-                   "hdiv_dg", grad_div_rule),
+                   "hdiv_dg, its `gradient_jump_*` variants only with it on", grad_div_rule),
               Rule("`theta_floor` above discretisation.theta_min (else the bound acts first)", theta_floor_rule))),
     Section("solver", "Nonlinear (PETSc SNES) and linear solver. PETSc options are layered: the "
             "preset's, then the `snes_*` keys given here, then `[solver.petsc]`.", (

@@ -202,6 +202,11 @@ def grad_div_rule(values, data, ctx):
         raise InputError("stabilisation.gradient_jump", values["gradient_jump"], "0 with discretisation.family = "
                          f"{family} (a facet term of the H(div)/DG family: its upwind advection leaves the "
                          "normal velocity's advection central; use upwind_viscosity with taylor_hood)")
+    for key, off, text in (("gradient_jump_component", "full", "full"), ("gradient_jump_dilute_eps", 0.0, "0"),
+                           ("gradient_jump_dilute_of", "mean", "mean")):
+        if values[key] != off and not values["gradient_jump"]:
+            raise InputError(f"stabilisation.{key}", values[key], f"{text} with stabilisation.gradient_jump = 0 "
+                             "(a variant of that penalty, which is off)")
 
 
 def theta_floor_rule(values, data, ctx):
