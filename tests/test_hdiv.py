@@ -118,19 +118,27 @@ def test_no_penetration_on_a_slanted_wall():
 
 
 @pytest.mark.parametrize("sets, key, allowed", [
-    (["discretisation.degree=1"], "discretisation.degree", "2 for family taylor_hood"),
+    (["discretisation.family=taylor_hood", "discretisation.degree=1"], "discretisation.degree",
+     "2 for family taylor_hood"),
     (["discretisation.family=hdiv_dg", "discretisation.velocity_element=RT", "discretisation.degree=1"],
      "discretisation.degree", "lowest-order RT"),
     (["discretisation.family=hdiv_dg", "discretisation.degree=3"], "discretisation.degree", "[1, 2]"),
     (["discretisation.family=hdiv", ], "discretisation.family", "taylor_hood, hdiv_dg"),
     (["discretisation.family=hdiv_dg", "stabilisation.grad_div=0.1"], "stabilisation.grad_div",
      "0 with discretisation.family = hdiv_dg"),
-    (["stabilisation.gradient_jump=1"], "stabilisation.gradient_jump", "0 with discretisation.family = taylor_hood"),
+    (["discretisation.family=taylor_hood", "stabilisation.gradient_jump=1"], "stabilisation.gradient_jump",
+     "0 with discretisation.family = taylor_hood"),
+    (["stabilisation.gradient_jump=0", "stabilisation.gradient_jump_dilute_eps=0.1"],
+     "stabilisation.gradient_jump_dilute_eps", "0 with stabilisation.gradient_jump = 0"),
+    (["stabilisation.gradient_jump=0", "stabilisation.gradient_jump_component=normal"],
+     "stabilisation.gradient_jump_component", "full with stabilisation.gradient_jump = 0"),
+    (["stabilisation.gradient_jump=0", "stabilisation.gradient_jump_dilute_of=min"],
+     "stabilisation.gradient_jump_dilute_of", "mean with stabilisation.gradient_jump = 0"),
 ])
 def test_bad_family_input(sets, key, allowed):
     """An unknown family, a degree it does not offer, the lowest-order RT, grad-div (which
     penalises the divergence Taylor-Hood's constraint leaves inside cells) with hdiv_dg, and the
-    H(div) family's gradient-jump penalty with Taylor-Hood."""
+    H(div) family's gradient-jump penalty with Taylor-Hood, and its variants without it."""
     cmd = [os.path.join(BIN, "fem-tfm"), "check", CASE]
     for o in sets:
         cmd += ["--set", o]
