@@ -180,7 +180,9 @@ def _lines(case, tagged, lo, hi, end, start_time, output):
              f"  particles : d = {p.d:g} m, rho_s = {p.rho_s:g} kg/m^3, kinetic theory "
              f"{case.closures.kinetic_theory}, g0 {case.closures.radial_distribution}",
              "  gas       : " + (f"drag {case.closures.drag}" if case.gas.enabled else "none (dry granular flow)")]
-    on = [f"{k} = {toml_value(v)}" for k, v in case.stabilisation.items() if v]
+    # the terms that are on, and a variant's choice where the case makes one (its default said nothing)
+    on = [f"{k} = {toml_value(v)}" for k, v in case.stabilisation.items()
+          if v and (not isinstance(v, str) or f"stabilisation.{k}" in case.given)]
     lines.append("  stabilise : " + (", ".join(on) + " (not in the model: each one's share over the bed in "
                                      "summary.json)" if on else "none"))
     ini = case.initial
