@@ -3,8 +3,9 @@
 What it does. Runs ``cases/fluidised_bed.toml`` (``--case``) on ``--ranks`` MPI ranks to
 ``--end-time`` on the case's mesh (or at ``--cell-size``), resuming from the last checkpoint of
 an earlier run in the same folder when ``--resume`` is given (a killed benchmark loses nothing). Then it
-draws the eps_s strip over the bubbling period (``--strip-from`` to the end; the field series
-joined across a resume, eps_s.png) and the bed history,
+draws the eps_s strip over the bubbling period (``--strip-from`` to the end, or all the outputs
+of a run that stopped before it: ``report_from``; the field series joined across a resume,
+eps_s.png) and the bed history,
 finds the bubbles in every snapshot (fem_tfm.bubbles: connected cells with eps_s < 0.2 not
 connected to the freeboard) and writes ``DIR/bubbling_bed.json``:
 
@@ -89,11 +90,15 @@ def report(out, strip_from, fluidised_after, eps_max):
             "pressure_drop_over_weight_max_deviation": max((abs(r - 1) for r in ratios), default=None),
         },
     }
+    # a run that stopped before --strip-from (a failed one) is reported over all its outputs instead:
+    # its JSON, with the reason it stopped, is the result to keep
+    window = strip_from if t >= strip_from else 0.0
+    result["report_from"] = window
     # fields.xdmf: the whole series, a resumed run's segments joined
-    result["bubbles"] = bubble_statistics(str(out), t_min=strip_from)
-    result["observables"] = observables(out, strip_from)
+    result["bubbles"] = bubble_statistics(str(out), t_min=window)
+    result["observables"] = observables(out, window)
     result["mirror_asymmetry"] = mirror_asymmetry(out)
-    result["pictures"] = plot_run(str(out), ["eps_s"], 10, t_range=(strip_from, None))   # eps_s.png, history.png
+    result["pictures"] = plot_run(str(out), ["eps_s"], 10, t_range=(window, None))   # eps_s.png, history.png
     return result
 
 
