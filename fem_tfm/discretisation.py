@@ -110,14 +110,13 @@ class HdivDG(_Family):
     discontinuous = True
     degrees = FAMILY_DEGREES["hdiv_dg"]
 
-    def __init__(self, domain, facet_tags=None, quadrature=None, degree=1, velocity="BDM"):
+    def __init__(self, domain, facet_tags=None, quadrature=QUADRATURE, degree=1, velocity="BDM"):
         if degree not in self.degrees:
             raise ValueError(f"hdiv_dg: degree {degree} is not one of {self.degrees}")
-        # 2k by default: the DG_{k-1} fields' products with a degree-k velocity and its test function
-        # (mass, drag, convection) are exact on affine simplices; BDM_k on quadrilaterals has degree
-        # k + 1 terms, integrated to the scheme's order. For k = 1 four points per quadrilateral and
-        # two per facet instead of nine and three: the assembly is most of a step's cost
-        super().__init__(domain, facet_tags, 2 * degree if quadrature is None else quadrature)
+        # degree 2 (2k for k = 1) would be exact for the mass, drag and convection on affine triangles
+        # and cost a quarter less a step, but the packed start then takes twice the steps (Newton
+        # fails near the outlet: docs/numerics.md), so 4 stays the default
+        super().__init__(domain, facet_tags, quadrature)
         self.degree = degree
         # the scalars' space is div(V): P_{k-1} for BDM also on quadrilaterals (DPC; DG there is
         # Q_{k-1}, whose extra xy mode the velocity cannot see: a spurious pressure mode)

@@ -109,14 +109,14 @@ def test_gradient_jump_keeps_the_rates(overrides):
 
 @pytest.mark.parametrize("variant", ["hdiv_dg1_quadrilateral", "hdiv_dg1_triangle"])
 def test_the_reduced_quadrature_keeps_the_errors(variant):
-    """H(div)/DG of degree 1 integrates with degree 2 (discretisation.quadrature_degree's default
-    2k, for its cost): on the short meshes every field's error within 5 % of the same study with
-    degree 4, the quadrature of Taylor-Hood (measured: within 2 % on quadrilaterals, the same to
-    four digits on triangles, where degree 2 is exact for the mass, drag and convection)."""
+    """H(div)/DG of degree 1 with discretisation.quadrature_degree = 2 (cheaper; not the default,
+    docs/numerics.md): on the short meshes every field's error within 5 % of the same study with the
+    default degree 4 (measured: within 2 % on quadrilaterals, the same to four digits on
+    triangles, where degree 2 is exact for the mass, drag and convection)."""
     meshes = tm.SHORT_MESHES[variant]
     for n in meshes:
-        low = tm.transient_study(MPI.COMM_WORLD, n, variant)
-        high = tm.transient_study(MPI.COMM_WORLD, n, variant, overrides=["discretisation.quadrature_degree=4"])
+        low = tm.transient_study(MPI.COMM_WORLD, n, variant, overrides=["discretisation.quadrature_degree=2"])
+        high = tm.transient_study(MPI.COMM_WORLD, n, variant)
         assert all(abs(low[k] - high[k]) <= 0.05 * high[k] for k in high), (n, low, high)
         assert any(low[k] != high[k] for k in high)          # another quadrature really ran
 

@@ -110,12 +110,10 @@ NUMERICS_SECTIONS = (
             "Douglas-Marini, all polynomials of degree k) or RT (Raviart-Thomas, degree 2 only: "
             "the lowest-order RT lacks the linear fields, and its interior-penalty stress does not "
             "converge)", choices=("BDM", "RT"), used_if=("discretisation.family", "hdiv_dg")),
-        Key("quadrature_degree", "integer", Derived("4 for taylor_hood, 2k for hdiv_dg",
-                                                    lambda d, c: 4 if d["discretisation"].get("family", "taylor_hood")
-                                                    == "taylor_hood" else 2 * d["discretisation"]["degree"]), "",
-            "quadrature degree of every cell and facet integral of the family's terms (UFL's own estimate "
-            "for the closures is in the hundreds); hdiv_dg's 2k is exact for its mass, drag and convection "
-            "on affine triangles", lo=1, hi=12),
+        Key("quadrature_degree", "integer", 4, "", "quadrature degree of every cell and facet integral of "
+            "the family's terms (UFL's own estimate for the closures is in the hundreds); 2 is exact for "
+            "hdiv_dg degree 1's mass, drag and convection on affine triangles and cheaper, but less robust "
+            "in a packed start (docs/numerics.md)", lo=1, hi=12),
         Key("granular_temperature", "choice", "log", doc="Newton's unknown for Theta_t, Theta_r: "
             "log (s = ln Theta in P1, Theta = exp(s) stays positive) or theta (Theta in P1)",
             choices=("log", "theta")),
