@@ -30,7 +30,8 @@ whose b alone is 0 is inf. The pairs:
   part of the sinks it takes away, against the physical sinks gamma_t + 3 beta Theta_t (gamma_r);
 * a coefficient modifier (fem_tfm.twofluid_terms.COEFFICIENT_MODIFIERS) that is on: X_art = tau_s with
   it minus tau_s without it (the others kept), X_phys = tau_s without it, and the same for the work
-  of the heating stress (so lagging the friction changes no Theta_t source without frictional heating). The floor never acts in the bed (its key is <= 0.01 < 0.05: the share is 0 by construction,
+  of the heating stress (so lagging the friction changes no Theta_t source without frictional
+  heating). The floor never acts in the bed (its key is <= 0.01 < 0.05: the share is 0 by construction,
   computed all the same); ``dilute_transport_eps`` changes the conduction too, which is no source and
   not counted; ``lagged_friction`` compares the viscosity at the strain rate the last step used (the
   state before it) with the one at the current state (at the initial state: the same, share 0).
@@ -63,12 +64,6 @@ def viscous_stress(closures, fc):
     return sm.solids_stress(0.0, c.mu_t, c.mu_r, c.zeta, fc["u_s"])
 
 
-def heating_stress(closures, fc):
-    """The viscous part of the stress that works on Theta_t at the coefficient state fc (without
-    ``closures.frictional_heating`` the kinetic theory's alone: fem_tfm.equations.Closures.heating_stress)."""
-    return closures.heating_stress(fc, pressure=False)
-
-
 def cell_ratio(a, b):
     """sqrt(a/b) elementwise, 0 where a = 0, inf where b alone is 0."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
@@ -89,7 +84,8 @@ class StabilisationShares:
         fc = coefficient_state(f, {"u_s": self.lagged}, stab.lagged_friction, stab.eps_coefficient_floor)
         ctx = TermContext(f, {}, fc=fc, closures=cl, family=pb.family)
         tau, G = viscous_stress(cl, fc), ufl.grad(f["u_s"])
-        physical = {"solids_stress": tau, "theta_t_source": ufl.inner(heating_stress(cl, fc), G)}
+        work = cl.heating_stress(fc, pressure=False)      # the stress that heats Theta_t, without p_s
+        physical = {"solids_stress": tau, "theta_t_source": ufl.inner(work, G)}
         if pb.gas:
             physical["gas_stress"] = gm.gas_stress(1 - f["eps_s"], cl.mu_g, f["u_g"])
         co = cl.solids(fc)
@@ -112,7 +108,7 @@ class StabilisationShares:
         for name in stabilisations(case, pb.equations):
             if name in without:
                 tau0 = viscous_stress(without[name][1], without[name][0])
-                work, work0 = heating_stress(cl, fc), heating_stress(without[name][1], without[name][0])
+                work0 = without[name][1].heating_stress(without[name][0], pressure=False)
                 pairs += [(name, "solids_stress", tau - tau0, tau0),
                           (name, "theta_t_source", ufl.inner(work - work0, G), ufl.inner(work0, G))]
         numbers = []        # the distinct integrands |X|^2, by identity of X
