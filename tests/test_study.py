@@ -49,7 +49,9 @@ def test_a_killed_study_resumes_without_rerunning_completed_members(tmp_path):
     study = _study(tmp_path, TINY)
     out = tmp_path / "out"
     first, second = out / "cell_size_0.01", out / "cell_size_0.0025"
-    proc = subprocess.Popen(_cli("study", study), env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # its own session: the SIGTERM below and whatever its process tree does with it stay out of pytest's group
+    proc = subprocess.Popen(_cli("study", study), env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:   # kill the study once its first member has completed
         if (first / "summary.json").exists() and _summary(first).get("status") == "completed":
