@@ -4,7 +4,7 @@ the inlet velocity, Theta_t = 1e-10 initially, e_p = 0.5 and 1.0, yang2017 walls
 
 What each does was measured (1 rank, 0.01 s, the case's H(div)/DG family) and is asserted: every one
 completes its window (exit 0, at most one rejected step, REJECTED where more were measured) with
-finite fields, eps_s in [0, eps_max) (0 to EPS_S_ROUND: the upwind flux keeps eps_s >= 0, Newton's
+finite fields, eps_s in [0, eps_max) (0 to -EPS_S_ROUND: the upwind flux keeps eps_s >= 0, Newton's
 solution to its tolerance), Theta_t at or above theta_min
 (to the Newton tolerance, also when it starts below it), the solids volume balance closed and a
 readable last checkpoint; the packed column loses solids through its outlet (it has no freeboard),
@@ -34,8 +34,8 @@ VARIANTS = {
 #: the rejected steps measured where there were more than one: started at Theta_t = 1e-10, Newton
 #: fails in the Theta_t balance inside the bed from t = 7.6 ms, and dt halves five times (to 1.9e-5 s)
 REJECTED = {"theta_t=1e-10": 5}
-#: measured: eps_s_min down to -7e-20
-EPS_S_ROUND = 1e-12
+#: measured: eps_s_min down to -7e-20 (round-off of the Newton solution, not a loose bound)
+EPS_S_ROUND = 1e-16
 
 
 def _run(case, out, *overrides, end=WINDOW, restart=None, coarse=COARSE):
