@@ -83,11 +83,24 @@ def restart_command(comm, folder):
     return f"{mpi}fem-tfm run --restart {folder}"
 
 
+def _free_earlier_runs(comm):
+    """Destroy the PETSc objects of earlier runs in this process (a study's members), on every rank
+    at once: Python's cycle collector hands them to PETSc's garbage (fem_tfm.solvers) at moments of
+    each rank's own; here every rank collects, and PETSc destroys what all ranks hold. Collective."""
+    import gc
+
+    from petsc4py import PETSc
+
+    gc.collect()
+    PETSc.garbage_cleanup(comm)
+
+
 def run_case(path=None, overrides=(), output=None, end_time=None, restart=None, overwrite=False, log=print):
     """Run the case file ``path``, or continue the run of ``restart`` (an output or checkpoint
     folder; ``path`` is then not read); returns the Summary. Every refusal is an InputError raised
     before the folder is touched. Collective."""
     comm = MPI.COMM_WORLD
+    _free_earlier_runs(comm)
     overrides = list(overrides)
     if restart:
         r = _on_root(comm, lambda: find_restart(restart, overrides))

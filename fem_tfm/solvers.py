@@ -62,6 +62,18 @@ class SolveError(RuntimeError):
         self.iterations = iterations
 
 
+class _NonlinearProblem(NonlinearProblem):
+    """dolfinx's NonlinearProblem without its ``__del__``, which destroys the SNES, the matrices and
+    the vectors there and then. Those are collective calls (MUMPS's destroy duplicates a
+    communicator), and Python's cycle collector makes them at a moment of each rank's own: on 2 ranks
+    one rank waited in SNESDestroy while the other had reached the end of the program. petsc4py's
+    own deallocation of a parallel object only hands it to PETSc's garbage, which
+    ``PETSc.garbage_cleanup(comm)`` empties collectively (fem_tfm.run, and PetscFinalize)."""
+
+    def __del__(self):
+        pass
+
+
 def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", preset="direct_mumps", splits=None,
                     lower_bounds=None):
     """A NonlinearProblem over separate spaces (``ufl.MixedFunctionSpace`` + ``extract_blocks``:
@@ -80,10 +92,10 @@ def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", pres
     if lower_bounds and not str(opts.get("snes_type")).startswith("vinewton"):   # unless chosen in options
         opts["snes_type"] = "vinewtonssls"
     if len(fields) == 1:
-        problem = NonlinearProblem(residual, fields[0], bcs=list(bcs), petsc_options_prefix=prefix, petsc_options=opts)
+        problem = _NonlinearProblem(residual, fields[0], bcs=list(bcs), petsc_options_prefix=prefix, petsc_options=opts)
     else:
         F = ufl.extract_blocks(residual)
-        problem = NonlinearProblem(F, fields, bcs=list(bcs), kind="mpi", J=_jacobian_blocks(F, fields),
+        problem = _NonlinearProblem(F, fields, bcs=list(bcs), kind="mpi", J=_jacobian_blocks(F, fields),
                                    petsc_options_prefix=prefix, petsc_options=opts)
     if opts.get("pc_type") == "fieldsplit":
         _set_field_splits(problem, fields, splits or [(f.name, [i]) for i, f in enumerate(fields)])
@@ -93,30 +105,39 @@ def blocked_problem(residual, fields, bcs=(), options=None, name="fem_tfm", pres
     return problem
 
 
-def _time_assembly(problem):
-    """Wrap the residual and Jacobian callbacks of SNES with timers: ``problem.assembly_time_s``
-    accumulates the seconds spent assembling (the rest of a solve is the linear algebra),
-    ``problem.assembly_cpu_s`` the CPU seconds of this process meanwhile (less sensitive than the
-    wall time to other programs on a shared machine)."""
-    import time
+class AssemblyClock:
+    """Seconds spent assembling the residual and Jacobian inside SNES: ``wall_s`` (the rest of a
+    solve is the linear algebra) and ``cpu_s``, this process's CPU seconds meanwhile (less sensitive
+    than the wall time to other programs on a shared machine)."""
 
-    problem.assembly_time_s = problem.assembly_cpu_s = 0.0
+    def __init__(self):
+        self.wall_s = self.cpu_s = 0.0
 
-    def timed(fn):
+    def timed(self, fn):
+        """``fn`` wrapped to add its duration. The wrapper refers to this clock, never to the
+        problem: SNES holds its callbacks in C, out of Python's cycle collector's sight, so a
+        callback that refers back to the NonlinearProblem keeps the problem, its PETSc objects and
+        their MPI communicators alive for ever (16 a run, until MPICH runs out of them)."""
+        import time
+
         def call(*a, **k):
             t0, c0 = time.perf_counter(), time.process_time()
             try:
                 return fn(*a, **k)
             finally:
-                problem.assembly_time_s += time.perf_counter() - t0
-                problem.assembly_cpu_s += time.process_time() - c0
+                self.wall_s += time.perf_counter() - t0
+                self.cpu_s += time.process_time() - c0
         return call
 
+
+def _time_assembly(problem):
+    """Wrap the residual and Jacobian callbacks of SNES with an AssemblyClock, ``problem.assembly_clock``."""
+    clock = problem.assembly_clock = AssemblyClock()
     snes = problem.solver
     b, (function, args, kargs) = snes.getFunction()
-    snes.setFunction(timed(function), b, args, kargs)
+    snes.setFunction(clock.timed(function), b, args, kargs)
     A, P, (jacobian, args, kargs) = snes.getJacobian()
-    snes.setJacobian(timed(jacobian), A, P, args, kargs)
+    snes.setJacobian(clock.timed(jacobian), A, P, args, kargs)
 
 
 def owned_ranges(fields):
@@ -188,7 +209,6 @@ def solve(problem, monitor=None):
         if monitor is not None:
             monitor(it, float(norm))
 
-    problem.solver.cancelMonitor()   # setMonitor adds one: without this they pile up, one per solve
     problem.solver.setMonitor(record)
     try:
         problem.solve()
@@ -196,6 +216,10 @@ def solve(problem, monitor=None):
         _recover(problem)
         raise SolveError(f"linear solver error (PETSc error {err.ierr}) after {len(history) - 1} "
                          f"Newton iterations; residuals {history}", iterations=max(len(history) - 1, 0)) from err
+    finally:
+        # setMonitor adds one (they would pile up, one per solve), and SNES would hold ``monitor``,
+        # often a method of an object that holds this problem: a cycle through C (AssemblyClock)
+        problem.solver.cancelMonitor()
     reason = problem.solver.getConvergedReason()
     if reason <= 0:
         raise SolveError(f"SNES diverged (reason {reason}) after {len(history) - 1} iterations; "

@@ -43,11 +43,11 @@ class MonolithicNewton:
 
     @property
     def assembly_time_s(self):
-        return self.problem.assembly_time_s
+        return self.problem.assembly_clock.wall_s
 
     @property
     def assembly_cpu_s(self):
-        return self.problem.assembly_cpu_s
+        return self.problem.assembly_clock.cpu_s
 
     def solve(self, monitor=None):
         try:

@@ -336,6 +336,9 @@ def temporal_orders(comm, n, variant, scheme, dts, end=0.2):
     for dt in dts:
         m = TransientMMS(comm, n, variant, scheme=scheme, quadratic_time=True)
         m.run(steps=round(end / dt), dt=dt)
-        finals.append({u: fn.x.petsc_vec.copy() for u, fn in m.pb.unknowns.items()})
-    diff = [{u: (a[u] - b[u]).norm() for u in a} for a, b in zip(finals, finals[1:])]
+        # the owned values as numpy arrays: a PETSc vector must not outlive the run's mesh, whose
+        # communicator (PETSc's inner one hangs on it) dolfinx frees with it
+        finals.append({u: fn.x.petsc_vec.array.copy() for u, fn in m.pb.unknowns.items()})
+    diff = [{u: math.sqrt(comm.allreduce(float(np.sum((a[u] - b[u]) ** 2)))) for u in a}
+            for a, b in zip(finals, finals[1:])]
     return {u: [math.log2(d[u] / e[u]) for d, e in zip(diff, diff[1:])] for u in finals[0]}
