@@ -48,3 +48,17 @@ def assert_same_fields(a, b, rtol):
     """Every value of b within rtol * (the field's largest magnitude) of a's value at the same place."""
     for k, (diff, scale) in largest_difference(a, b).items():
         assert diff <= rtol * max(scale, 1e-300), f"{k}: |difference| {diff:.3g} > {rtol:g} x {scale:.3g}"
+
+
+def values_at(fn, points):
+    """fn's values (len(points), components) at the given points (n, gdim) of this rank's cells (one
+    rank: every point must lie in the mesh); a point on a facet takes the first cell found."""
+    from dolfinx import geometry
+
+    mesh = fn.function_space.mesh
+    x = np.zeros((len(points), 3))
+    x[:, :points.shape[1]] = points
+    tree = geometry.bb_tree(mesh, mesh.topology.dim)
+    colliding = geometry.compute_colliding_cells(mesh, geometry.compute_collisions_points(tree, x), x)
+    cells = np.array([colliding.links(i)[0] for i in range(len(x))], dtype=np.int32)
+    return np.reshape(fn.eval(x, cells), (len(x), -1))

@@ -7,7 +7,8 @@ What the runs must show, measured and not assumed: the solids volume is conserve
 every wall point, paper Eq. 32) where the Sinclair-Jackson walls are adiabatic, and the two give
 different wall shear stresses and near-wall Theta_r; johnson_jackson and sinclair_jackson with the
 same phi and e are the same equations (the same traction and Q_t, neither a Q_r), so their fields
-agree to round-off; no-slip walls hold u_s = 0 where the others let the solids slip."""
+agree to round-off; no-slip walls hold u_s near 0 (weakly: the case's H(div) family imposes the
+tangential part by Nitsche's method) where the others let the solids slip."""
 import json
 import math
 import os
@@ -17,16 +18,16 @@ import tomllib
 import numpy as np
 import pytest
 from coarse_bed import BIN, ROOT, final_state, run_bed
-from fields_by_place import largest_difference, values_by_place
+from fields_by_place import largest_difference, values_at, values_by_place
 
 from fem_tfm.closures.drag import minimum_fluidisation_velocity
 
 CASE = os.path.join(ROOT, "cases", "pseudo2d_bed_3mm.toml")
 MODELS = ("yang2017", "sinclair_jackson", "johnson_jackson", "no_slip")
-WIDTH, H0 = 0.15, 0.15
+WIDTH, H0, CELL = 0.15, 0.15, 0.025
 #: the coarse bed: 25 mm cells over 0.3 m, a 0.15 m bed; a first step of 5e-4 s growing after every
 #: 2 easy steps, so that 0.02 s takes about 25 steps (the case's 1e-4 s start takes 90)
-COARSE = ["mesh.parameters.cell_size=0.025", "mesh.parameters.height=0.3", f"initial.bed_height={H0}",
+COARSE = [f"mesh.parameters.cell_size={CELL}", "mesh.parameters.height=0.3", f"initial.bed_height={H0}",
           "output.interval=0.01", "time.dt=5e-4", "time.grow_after=2"]
 END = 0.02
 
@@ -65,7 +66,17 @@ def _fields(folder):
 
 
 def _at_walls(x):
-    return np.isclose(x[:, 0], 0.0) | np.isclose(x[:, 0], WIDTH)
+    """The cell centres of the cells along the side walls (Theta and eps_s are cell values)."""
+    return (x[:, 0] < CELL) | (x[:, 0] > WIDTH - CELL)
+
+
+def _wall_velocity(folder):
+    """u_s on the side walls at the facet midpoints below the bed surface (points, components): its
+    tangential part is the solids' slip (H(div): u_s.n = 0 there is a dof, u_s.t is free or Nitsche's)."""
+    _, f = final_state(folder)
+    y = np.arange(CELL / 2, H0, CELL)
+    pts = np.array([(x, yy) for x in (0.0, WIDTH) for yy in y])
+    return values_at(f["u_s"], pts)
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -98,17 +109,18 @@ def test_wall_models_differ_at_the_wall(runs):
         # the paper's walls are a source of Theta_r at every point (Eq. 32); the old ones are adiabatic
         assert all(min(q) > 0 for t, q in zip(wy[name]["times"], wy[name]["heat_flux_r"]) if t > 0)
         assert "heat_flux_r" not in ws[name] and "heat_flux_r" not in wj[name]
-        # the wall shear stress along the wall at the end: measured 0.30 Pa (yang2017, mu = 0.1) against
-        # 13 Pa (phi = 0.1) on the left wall
+        # the wall shear stress along the wall at the end: measured 0.025 Pa (yang2017, mu = 0.1) against
+        # 1.3 Pa (phi = 0.1) on the left wall
         s_yang, s_sj = np.abs(wy[name]["shear_stress"][-1]).mean(), np.abs(ws[name]["shear_stress"][-1]).mean()
         assert abs(s_yang - s_sj) > 0.5 * max(s_yang, s_sj), (name, s_yang, s_sj)
-    fy, fs, fj, fn = (_fields(r) for r in (yang, sj, jj, ns))
+    fy, fs, fj = (_fields(r) for r in (yang, sj, jj))
     # johnson_jackson and sinclair_jackson: the same residual, so the same fields to round-off
     for k, (diff, scale) in largest_difference(fs, fj).items():
         assert diff <= 1e-12 * max(scale, 1.0), (k, diff, scale)
-    # Theta_t and Theta_r at the wall nodes in the bed (mean): measured 4.0e-4 and 6.1e-5 m^2/s^2 with
-    # yang2017, 4.3e-3 and 9.2e-5 with sinclair_jackson, whose wall supplies Theta_t (its Q_t, 2.5 W/m^2
-    # along the left wall, is 1000 times yang2017's); the interior's Theta_r 6.0e-5 with either
+    # Theta_t and Theta_r in the cells along the walls in the bed (mean): measured 4.0e-5 and 5.3e-5
+    # m^2/s^2 with yang2017, 8.0e-5 and 4.9e-5 with sinclair_jackson, whose wall supplies Theta_t (its
+    # Q_t, +0.21 W/m^2 along the left wall, where yang2017's is a sink, -7e-5 W/m^2); the interior's
+    # 2.2e-5 and 5.7e-5 with either
     x, _ = fy["theta_r"]
     wall, bed = _at_walls(x), x[:, 1] < 0.8 * H0
     for k in ("theta_t", "theta_r"):
@@ -116,11 +128,12 @@ def test_wall_models_differ_at_the_wall(runs):
         assert np.allclose(xa, x) and np.allclose(xb, x)
         near = a[wall & bed].mean(), b[wall & bed].mean()
         assert abs(near[0] - near[1]) > 0.03 * max(near), (k, near)
-    # the vertical solids velocity on the walls: zero with no-slip, the solids slip along the others
-    for m, f in (("no_slip", fn), ("yang2017", fy), ("sinclair_jackson", fs)):
-        xu, u = f["u_s"]
-        top = np.abs(u[_at_walls(xu), 1]).max()
-        assert (top == 0.0) if m == "no_slip" else (top > 0.01), (m, top)
+    # the vertical solids velocity on the walls: the solids slip along the partial-slip walls; no-slip
+    # holds it near zero, weakly (Nitsche's penalty on the 25 mm cells): measured max 0.16 m/s with
+    # yang2017 and sinclair_jackson, 0.018 m/s with no_slip
+    top = {m: np.abs(_wall_velocity(runs[m][0])[:, 1]).max() for m in MODELS}
+    assert min(top["yang2017"], top["sinclair_jackson"]) > 0.05, top
+    assert top["no_slip"] < 0.2 * min(top["yang2017"], top["sinclair_jackson"]), top
 
 
 def test_minimum_fluidisation_velocity_against_ergun_by_hand():
