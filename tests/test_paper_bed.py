@@ -109,18 +109,18 @@ def test_wall_models_differ_at_the_wall(runs):
         # the paper's walls are a source of Theta_r at every point (Eq. 32); the old ones are adiabatic
         assert all(min(q) > 0 for t, q in zip(wy[name]["times"], wy[name]["heat_flux_r"]) if t > 0)
         assert "heat_flux_r" not in ws[name] and "heat_flux_r" not in wj[name]
-        # the wall shear stress along the wall at the end: measured 0.025 Pa (yang2017, mu = 0.1) against
-        # 1.3 Pa (phi = 0.1) on the left wall
+        # the wall shear stress along the wall at the end: measured 0.054 Pa (yang2017, mu = 0.1) against
+        # 1.8 Pa (phi = 0.1) on the left wall
         s_yang, s_sj = np.abs(wy[name]["shear_stress"][-1]).mean(), np.abs(ws[name]["shear_stress"][-1]).mean()
         assert abs(s_yang - s_sj) > 0.5 * max(s_yang, s_sj), (name, s_yang, s_sj)
     fy, fs, fj = (_fields(r) for r in (yang, sj, jj))
     # johnson_jackson and sinclair_jackson: the same residual, so the same fields to round-off
     for k, (diff, scale) in largest_difference(fs, fj).items():
         assert diff <= 1e-12 * max(scale, 1.0), (k, diff, scale)
-    # Theta_t and Theta_r in the cells along the walls in the bed (mean): measured 4.0e-5 and 5.3e-5
-    # m^2/s^2 with yang2017, 8.0e-5 and 4.9e-5 with sinclair_jackson, whose wall supplies Theta_t (its
-    # Q_t, +0.21 W/m^2 along the left wall, where yang2017's is a sink, -7e-5 W/m^2); the interior's
-    # 2.2e-5 and 5.7e-5 with either
+    # Theta_t and Theta_r in the cells along the walls in the bed (mean): measured 7.0e-5 and 4.2e-5
+    # m^2/s^2 with yang2017, 1.2e-4 and 3.9e-5 with sinclair_jackson, whose wall supplies Theta_t (its
+    # Q_t, +0.28 W/m^2 along the left wall, where yang2017's is a sink, -1.8e-4 W/m^2); the interior's
+    # 6.8e-5 and 4.2e-5 with either
     x, _ = fy["theta_r"]
     wall, bed = _at_walls(x), x[:, 1] < 0.8 * H0
     for k in ("theta_t", "theta_r"):
@@ -130,7 +130,7 @@ def test_wall_models_differ_at_the_wall(runs):
         assert abs(near[0] - near[1]) > 0.03 * max(near), (k, near)
     # the vertical solids velocity on the walls: the solids slip along the partial-slip walls; no-slip
     # holds it near zero, weakly (Nitsche's penalty on the 25 mm cells): measured max 0.16 m/s with
-    # yang2017 and sinclair_jackson, 0.018 m/s with no_slip
+    # yang2017 and sinclair_jackson, 0.015 m/s with no_slip
     top = {m: np.abs(_wall_velocity(runs[m][0])[:, 1]).max() for m in MODELS}
     assert min(top["yang2017"], top["sinclair_jackson"]) > 0.05, top
     assert top["no_slip"] < 0.2 * min(top["yang2017"], top["sinclair_jackson"]), top
