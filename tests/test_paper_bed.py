@@ -158,3 +158,29 @@ def test_minimum_fluidisation_velocity_against_ergun_by_hand():
     data = json.loads(open(os.path.join(ROOT, "docs", "data", "paper-bed.json")).read())["data"]
     assert data["u_mf"][case["closures"]["drag"]] == pytest.approx(ours, rel=1e-12)
     assert data["superficial_velocity"] == case["inlet"]["superficial_velocity"]
+
+
+def test_the_study_script_runs_resumes_and_draws_the_models_side_by_side(tmp_path):
+    """benchmarks/paper_bed_study.py on the coarse bed with two wall models to 0.02 s: both runs
+    complete, are averaged over [0.01, 0.02] s and drawn together; run again, it reruns nothing
+    (the runs' summaries untouched) and reports the same runs."""
+    script = os.path.join(ROOT, "benchmarks", "paper_bed_study.py")
+    out = tmp_path / "study"
+    cmd = [os.path.join(BIN, "python"), script, "--out", str(out), "--ranks", "1", "--end-time", str(END),
+           "--models", "yang2017,no_slip", "--average-from", "0.01", "--average-arg=--batches=2",
+           "--average-arg=--heights=0.05,0.1", "--average-arg=--bands=0,0.1,0.2",
+           *sum((["--set", s] for s in COARSE + ["output.interval=0.002"]), [])]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    first = json.loads((out / "paper_bed_study.json").read_text())
+    for m in ("yang2017", "no_slip"):
+        row = first["models"][m]
+        assert row["status"] == "completed" and row["t_reached"] == pytest.approx(END)
+        assert row["averaged"] == [0.01, pytest.approx(END)] and (out / m / "averages.json").exists()
+        assert tomllib.loads((out / m / "case.toml").read_text())["walls"]["left_wall"]["model"] == m
+    assert (out / "figures" / "averages_theta_r_map.png").stat().st_size > 0
+    kept = {m: os.stat(out / m / "summary.json").st_mtime_ns for m in ("yang2017", "no_slip")}
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert "fem-tfm run" not in r.stdout and {m: os.stat(out / m / "summary.json").st_mtime_ns for m in kept} == kept
+    assert json.loads((out / "paper_bed_study.json").read_text())["models"] == first["models"]
