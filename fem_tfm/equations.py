@@ -127,5 +127,6 @@ def wall_fluxes(model, cl, f, slip):
     """The wall model's fluxes (fem_tfm.walls.models: shear_coefficient, heat_flux_t, heat_flux_r)
     at the state f with the solids slip ``slip`` relative to the wall: what a side wall
     (fem_tfm.twofluid_terms.wall_terms) and the plates (fem_tfm.plate_terms) both evaluate."""
+    extra = {"frictional_pressure": cl.frictional_pressure(f["eps_s"])} if model.needs_frictional_pressure else {}
     return model.fluxes(slip2(slip), f["eps_s"], cl.g0(f["eps_s"]), cl.particles.rho_s, f["theta_t"],
-                        f.get("theta_r"))
+                        f.get("theta_r"), **extra)

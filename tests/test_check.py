@@ -206,7 +206,7 @@ def test_keys_a_wall_model_does_not_read_are_warned(capsys):
         "fem-tfm: warning: walls.outlet.velocity = [1.0, 0.0] is not read by the free_slip wall model (it reads "
         "no parameters)",
         "fem-tfm: warning: walls.right_wall.mu = 5.0 is not read by the johnson_jackson wall model (it reads "
-        "phi, e, eps_max, velocity)",
+        "phi, e, eps_max, wall_friction, velocity)",
     ], err
     assert "wall right_wall : johnson_jackson (nonlinear ds terms), reads phi = 0.2, e = 0.9, eps_max = 0.64356" in out
     assert "warning" not in out

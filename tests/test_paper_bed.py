@@ -5,9 +5,9 @@ wall-model variant, a 0.02 s run of a coarse version with each wall model (6 x 1
 What the runs must show, measured and not assumed: the solids volume is conserved, eps_s stays in
 [0, eps_max) and Theta_r is a positive, finite field; the yang2017 walls supply Theta_r (Q_r > 0 at
 every wall point, paper Eq. 32) where the Sinclair-Jackson walls are adiabatic, and the two give
-different wall shear stresses and near-wall Theta_r; johnson_jackson and sinclair_jackson with the
-same phi and e are the same equations (the same traction and Q_t, neither a Q_r), so their fields
-agree to round-off; no-slip walls hold u_s near 0 (weakly: the case's H(div) family imposes the
+different wall shear stresses and near-wall Theta_r; johnson_jackson is sinclair_jackson's wall (the
+same phi and e, neither a Q_r) plus Johnson & Jackson's frictional wall stress p_f tan(delta_w), so
+its wall shear stress is larger where the bed is dense and its fields differ; no-slip walls hold u_s near 0 (weakly: the case's H(div) family imposes the
 tangential part by Nitsche's method) where the others let the solids slip."""
 import json
 import math
@@ -114,9 +114,16 @@ def test_wall_models_differ_at_the_wall(runs):
         s_yang, s_sj = np.abs(wy[name]["shear_stress"][-1]).mean(), np.abs(ws[name]["shear_stress"][-1]).mean()
         assert abs(s_yang - s_sj) > 0.5 * max(s_yang, s_sj), (name, s_yang, s_sj)
     fy, fs, fj = (_fields(r) for r in (yang, sj, jj))
-    # johnson_jackson and sinclair_jackson: the same residual, so the same fields to round-off
-    for k, (diff, scale) in largest_difference(fs, fj).items():
-        assert diff <= 1e-12 * max(scale, 1.0), (k, diff, scale)
+    # johnson_jackson is sinclair_jackson's collisional wall plus the frictional wall stress p_f
+    # tan(delta_w) (wall_friction = 0.1): a larger wall shear stress where the bed is dense (measured
+    # 21 Pa against 3.4 Pa along the left wall below 0.8 H0), and other fields (u_s: by 0.005 m/s, 3 %
+    # of its largest value; the equations of (b) and (c) were the same before wall_friction)
+    for name in wy:
+        dense = np.array(wj[name]["points"])[:, 1] < 0.8 * H0
+        s_jj, s_sj = (np.abs(np.array(w[name]["shear_stress"][-1]))[dense].mean() for w in (wj, ws))
+        assert s_jj > 2 * s_sj, (name, s_jj, s_sj)
+    diff, scale = largest_difference(fs, fj)["u_s"]
+    assert diff > 0.01 * scale, (diff, scale)
     # Theta_t and Theta_r in the cells along the walls in the bed (mean): measured 7.0e-5 and 4.2e-5
     # m^2/s^2 with yang2017, 1.2e-4 and 3.9e-5 with sinclair_jackson, whose wall supplies Theta_t (its
     # Q_t, +0.28 W/m^2 along the left wall, where yang2017's is a sink, -1.8e-4 W/m^2); the interior's

@@ -91,7 +91,10 @@ def _check_wall_model(prefix, values, data):
     """The parameters at ``prefix`` are valid for every model, and for the chosen one (its own
     reason and range): the checks of ``[walls.NAME]`` and ``[plates]``."""
     params = _rekeyed(prefix, WallParameters, **wall_keywords(values, data))
-    _rekeyed(prefix, lambda: get_model(values["model"], params))
+    model = _rekeyed(prefix, lambda: get_model(values["model"], params))
+    if model.needs_frictional_pressure and (data.get("closures") or {}).get("frictional", "none") == "none":
+        raise InputError(f"{prefix}.wall_friction", params.wall_friction, "0 unless closures.frictional = "
+                         "\"johnson_jackson\" (its frictional pressure is the wall's normal stress N_f)")
 
 
 def wall_rule(values, data, ctx):

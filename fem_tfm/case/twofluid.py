@@ -62,6 +62,10 @@ _WALL_PARAMETER_KEYS = (
         lo=0.0, hi=1.0),
     Key("eps_max", "real", Derived("particles.eps_max", lambda d, c: d["particles"]["eps_max"]), "",
         "packing in the Johnson-Jackson prefactor", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+    Key("wall_friction", "real", _WALL_DEFAULTS["wall_friction"], "", "tan(delta_w) of Johnson & Jackson "
+        "(1987)'s frictional wall stress p_f tan(delta_w) along the slip, p_f the frictional pressure at "
+        "the wall (`johnson_jackson`; needs closures.frictional; 0: the collisional part alone, as MFiX "
+        "and OpenFOAM)", lo=0.0),
 )
 
 

@@ -94,7 +94,8 @@ class WallDiagnostics:
         slip2 = np.einsum("ij,ij->i", slip, slip)
         eps = np.maximum(at("eps_s")[:, 0], self.floor)
         theta_r = at("theta_r")[:, 0] if "theta_r" in f else None
-        fl = w["model"].fluxes(slip2, eps, cl.g0(eps), cl.particles.rho_s, at("theta_t")[:, 0], theta_r)
+        extra = {"frictional_pressure": cl.frictional_pressure(eps)} if w["model"].needs_frictional_pressure else {}
+        fl = w["model"].fluxes(slip2, eps, cl.g0(eps), cl.particles.rho_s, at("theta_t")[:, 0], theta_r, **extra)
         n = len(cells)
         full = lambda v: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()  # noqa: E731
         shear = full(fl.shear_coefficient) * np.sqrt(slip2)

@@ -38,6 +38,8 @@ class WallModel:
     summary = ""
     uses_theta_r = False   # has a nonzero rotational flux Q_r
     natural = True         # enters the weak form as ds terms (False: strong no-slip)
+    #: the fluxes take the frictional pressure p_f at the wall (``fluxes(..., frictional_pressure=)``)
+    needs_frictional_pressure = False
     #: the WallParameters this model's fluxes depend on (q, from particles.q, aside); a case's
     #: other wall keys are not read (``fem-tfm check`` warns about them)
     reads = ()
@@ -162,26 +164,44 @@ def _jj_prefactor(p, eps_s, g0, rho_s, theta_t, ops):
 class JohnsonJackson(WallModel):
     name = "johnson_jackson"
     summary = ("Johnson & Jackson 1987 in MFiX's consistent units: specularity phi, wall restitution e, "
-               "eps_max; no Theta_r flux")
-    reads = ("phi", "e", "eps_max")
+               "eps_max, and with wall_friction = tan(delta_w) > 0 their frictional wall stress "
+               "p_f tan(delta_w) along the slip; no Theta_r flux")
+    reads = ("phi", "e", "eps_max", "wall_friction")
+
+    @property
+    def needs_frictional_pressure(self):
+        return self.p.wall_friction > 0.0
 
     def specularity(self, slip2, theta_t, ops):
         return self.p.phi
 
-    def fluxes(self, slip2, eps_s, g0, rho_s, theta_t, theta_r=None):
+    def fluxes(self, slip2, eps_s, g0, rho_s, theta_t, theta_r=None, frictional_pressure=None):
+        """The collisional wall stress c u_t, c = phi k (MFiX's F2), and Q_t = c u_t^2 - H_w Theta
+        (Johnson & Jackson 1987, their Eqs. for the wall); with wall_friction = tan(delta_w) > 0 the
+        frictional wall stress N_f tan(delta_w) u_t/|u_t| of their Coulomb contacts is added to c
+        (N_f = frictional_pressure, |u_t| smoothed at SLIP_SMOOTHING sqrt(Theta)). Its work is
+        dissipated at the wall, not fed to Theta_t: Q_t is the collisional part alone."""
         ops = ops_for(slip2, eps_s, g0, rho_s, theta_t, theta_r)
         th = ops.maximum(theta_t, THETA_FLOOR)
         k = _jj_prefactor(self.p, eps_s, g0, rho_s, th, ops)
         c = self.specularity(slip2, th, ops) * k                  # F2 of MFiX
         q = c * slip2 - 1.5 * (1 - self.p.e ** 2) * k * th        # C_w - H_w Theta
+        if self.needs_frictional_pressure:
+            if frictional_pressure is None:
+                raise ValueError(f"{self.name} with wall_friction > 0 needs the frictional pressure at the wall")
+            c = c + self.p.wall_friction * frictional_pressure / ops.sqrt(slip2 + SLIP_SMOOTHING ** 2 * th)
         return _fluxes(c, q, 0.0 * q, c * slip2 - q, normal_stress(self.p, eps_s, g0, rho_s, th))
 
 
 class SinclairJackson(JohnsonJackson):
     name = "sinclair_jackson"
-    summary = ("Johnson-Jackson momentum and Theta_t flux with an adiabatic Theta_r wall, as the paper's "
-               "'Sinclair-Jackson' comparison (phi = 0.1)")
+    summary = ("Johnson-Jackson's collisional momentum and Theta_t flux with an adiabatic Theta_r wall, "
+               "as the paper's 'Sinclair-Jackson' comparison (phi = 0.1); no frictional wall stress")
     uses_theta_r = False
+    reads = ("phi", "e", "eps_max")
+
+    def checked(self, p):
+        return replace(p, wall_friction=0.0)      # not read: Sinclair & Jackson's walls are collisional
 
 
 class LiBenyahia(JohnsonJackson):
@@ -189,6 +209,9 @@ class LiBenyahia(JohnsonJackson):
     summary = ("Johnson-Jackson with the variable specularity of Li & Benyahia 2012 (MFiX PHIP_JJ): "
                "phi(r), r = u/sqrt(3 Theta), phi_0 = phi, friction mu")
     reads = ("phi", "mu", "e", "eps_max")
+
+    def checked(self, p):
+        return replace(p, wall_friction=0.0)      # not read: Li & Benyahia's walls are collisional
 
     def specularity(self, slip2, theta_t, ops):
         """phi' = phi_0 - 7 sqrt(6 pi) phi_0^2 r/(8 k) for r <= r*, else 2k/(7 sqrt(6 pi) r);

@@ -16,7 +16,8 @@ class WallParameters:
     contact point in [-1, 1]; ep: particle–particle normal restitution of the Jenkins–Louge factor
     (2 - e ep)/(2 + e ep) in D, Q, Q_t, Q_r (None: factor 1); omega_bar: mean spin at the wall,
     'correlation' (paper's DPM fit, V_t = (1 - mu/2) u_t) or 'zero' (V_t = u_t); q: 4I/(m d^2).
-    Comparison models also use: phi (specularity, JJ), eps_max (packing of the JJ prefactor).
+    Comparison models also use: phi (specularity, JJ), eps_max (packing of the JJ prefactor),
+    wall_friction (tan delta_w of Johnson & Jackson's frictional wall stress N_f tan delta_w).
     Only the ranges every model shares are checked here; a model checks what it alone needs
     (``check_spin_correlation`` for the models with the paper's spin correlation).
     """
@@ -29,6 +30,7 @@ class WallParameters:
     q: float = Q_HOMOGENEOUS_SPHERE
     phi: float = 0.1
     eps_max: float = 0.64356
+    wall_friction: float = 0.0
 
     def __post_init__(self):
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731 - frozen dataclass
@@ -42,6 +44,7 @@ class WallParameters:
         set_("q", check_range("q", self.q, lo=0.0, hi=2.0 / 3.0, lo_open=True))
         set_("phi", check_range("phi", self.phi, lo=0.0, hi=1.0))
         set_("eps_max", check_range("eps_max", self.eps_max, lo=0.0, hi=1.0, lo_open=True, hi_open=True))
+        set_("wall_friction", check_range("wall_friction", self.wall_friction, lo=0.0))
 
     @property
     def ep_factor(self):
