@@ -13,8 +13,9 @@ on both side walls in ``OUT/MODEL`` on ``--ranks`` MPI ranks to ``--end-time`` (
 
 Then, for every run that got beyond ``--average-from`` (the end of the start-up), it writes the time
 averages over the rest (``fem-tfm average RUN --from T0``: ``RUN/averages.xdmf`` for ParaView and
-``RUN/averages.json``) and draws the paper's figures with the models side by side (``fem-tfm plot``
-into ``OUT/figures``). ``OUT/paper_bed_study.json`` holds, per model, the run's status, the time
+``RUN/averages.json``), draws the paper's figures with the models side by side (``fem-tfm plot``
+into ``OUT/figures``) and sets the paper's findings against them (benchmarks/paper_bed_findings.py:
+``OUT/paper_bed_findings.json``). ``OUT/paper_bed_study.json`` holds, per model, the run's status, the time
 reached, steps, rejected steps, wall seconds, seconds per simulated second and the averaged window,
 with the provenance (git revision, machine load).
 
@@ -30,6 +31,7 @@ import sys
 import time
 from pathlib import Path
 
+import paper_bed_findings
 from bubbling_bed import REPO, VENV_BIN, run
 from provenance import git_revision, provenance
 
@@ -107,6 +109,7 @@ def main():
     if averaged:
         labels = sum((["--label", m] for m, _ in averaged), [])
         cli("plot", *[p for _, p in averaged], "--out", out / "figures", *labels)
+        paper_bed_findings.report(out)      # the paper's findings against the averages
     result = {"benchmark": "paper_bed_study", "case": str(CASE.relative_to(REPO)), "end_time": end,
               "average_from": args.average_from, "overrides": args.set, "models": rows,
               "provenance": provenance(load_start=load, revision=revision)}

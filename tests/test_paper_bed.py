@@ -186,6 +186,8 @@ def test_the_study_script_runs_resumes_and_draws_the_models_side_by_side(tmp_pat
         assert row["averaged"] == [0.01, pytest.approx(END)] and (out / m / "averages.json").exists()
         assert tomllib.loads((out / m / "case.toml").read_text())["walls"]["left_wall"]["model"] == m
     assert (out / "figures" / "averages_theta_r_map.png").stat().st_size > 0
+    findings = json.loads((out / "paper_bed_findings.json").read_text())
+    assert set(findings["measures"]) == {"yang2017", "no_slip"} and len(findings["findings"]) == 9
     kept = {m: os.stat(out / m / "summary.json").st_mtime_ns for m in ("yang2017", "no_slip")}
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
