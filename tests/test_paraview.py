@@ -6,6 +6,7 @@ import json
 import os
 import shutil
 import subprocess
+import time
 
 import fem_tfm  # noqa: F401  (dolfinx_solver before dolfinx)
 import pytest
@@ -33,13 +34,15 @@ def pvpython_command():
 NO_WINDOW = "vtkXOpenGLRenderWindow::CreateAWindow"
 
 
-def run_pvpython(args, attempts=3):
+def run_pvpython(args, attempts=4):
     """pvpython (under xvfb-run where there is no display) on ``args``; a start whose X server
-    could not give it a window is retried (the machine's, not ParaView's reading, fails there)."""
-    for _ in range(attempts):
+    could not give it a window is retried after a growing pause (the machine's, not ParaView's
+    reading, fails there: with two bed runs beside the suite, three quick retries all failed)."""
+    for i in range(attempts):
         r = subprocess.run(pvpython_command() + args, capture_output=True, text=True, timeout=300)
         if r.returncode == 0 or NO_WINDOW not in r.stderr:
             return r
+        time.sleep(5.0 * (i + 1))
     return r
 
 
