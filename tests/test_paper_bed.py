@@ -7,8 +7,9 @@ What the runs must show, measured and not assumed: the solids volume is conserve
 every wall point, paper Eq. 32) where the Sinclair-Jackson walls are adiabatic, and the two give
 different wall shear stresses and near-wall Theta_r; johnson_jackson is sinclair_jackson's wall (the
 same phi and e, neither a Q_r) plus Johnson & Jackson's frictional wall stress p_f tan(delta_w), so
-its wall shear stress is larger where the bed is dense and its fields differ; no-slip walls hold u_s near 0 (weakly: the case's H(div) family imposes the
-tangential part by Nitsche's method) where the others let the solids slip."""
+its wall shear stress is larger where the bed is dense and its fields differ; no-slip walls hold
+u_s near 0 (weakly: the case's H(div) family imposes the tangential part by Nitsche's method) where
+the others let the solids slip."""
 import json
 import math
 import os

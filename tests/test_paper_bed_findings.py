@@ -32,7 +32,8 @@ def _averages(eps_wall, speed, hot_cells, theta_r, strips, v_centre):
             "maps": {"eps_s": {"mean": list(np.where(NEAR, eps_wall, 0.4))},
                      "u_s": {"mean": [[0.0, speed]] * (N * N)},
                      "theta_t": {"mean": list(theta_t)}, "theta_r": {"mean": list(theta_r)}},
-            "theta_strips": {"theta_r": [{"strip": "near_wall", "mean": strips[0]}, {"strip": "bulk", "mean": strips[1]}]},
+            "theta_strips": {"theta_r": [{"strip": "near_wall", "mean": strips[0]},
+                                         {"strip": "bulk", "mean": strips[1]}]},
             "theta_bands": {"theta_t": [{"mean": 1e-4}, {"mean": 3e-4}]},
             "theta_vs_eps_s": {"theta_t": {"eps_s": [0.0125, 0.3125, 0.5125], "mean": [1e-2, 5e-3, 1e-4]}},
             "v_s_horizontal": [_profile(0.03, [-0.1, v_centre, v_centre, -0.1])],
@@ -56,7 +57,8 @@ def test_each_quantity_is_the_hand_computed_one():
     y, s = m["yang2017"], m["sinclair_jackson"]
     assert y["wall_dense_excess"] == pytest.approx(0.2) and s["wall_dense_excess"] == pytest.approx(0.1)
     assert y["circulation_m_s"] == pytest.approx(0.2) and s["circulation_m_s"] == pytest.approx(0.1)
-    assert y["high_theta_area_fraction"] == pytest.approx(1 / 16) and s["high_theta_area_fraction"] == pytest.approx(4 / 16)
+    assert y["high_theta_area_fraction"] == pytest.approx(1 / 16)
+    assert s["high_theta_area_fraction"] == pytest.approx(4 / 16)
     # Theta_r of the new walls: the 8 near-wall cells at 1e-5 and the 8 others at 3e-5: mean 2e-5, std 1e-5
     assert y["theta_r_variation"] == pytest.approx(0.5) and s["theta_r_variation"] == pytest.approx(0.0)
     assert y["theta_r_wall_over_bulk"] == pytest.approx(1 / 3)

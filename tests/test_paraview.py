@@ -40,10 +40,9 @@ def run_pvpython(args, attempts=4):
     reading, fails there: with two bed runs beside the suite, three quick retries all failed)."""
     for i in range(attempts):
         r = subprocess.run(pvpython_command() + args, capture_output=True, text=True, timeout=300)
-        if r.returncode == 0 or NO_WINDOW not in r.stderr:
+        if r.returncode == 0 or NO_WINDOW not in r.stderr or i == attempts - 1:
             return r
         time.sleep(5.0 * (i + 1))
-    return r
 
 
 @pytest.mark.parametrize("fmt", ["xdmf", "vtk"])
